@@ -15,7 +15,7 @@ accumulate. The step is fixed, 0.9 times the estimate 2 / rho(A) unless the scen
 from __future__ import annotations
 
 import numpy as np
-from pde import PDEBase, ScalarField
+from pde import FieldCollection, PDEBase, ScalarField
 from pde.trackers.base import FinishedSimulation, TrackerBase
 
 from ..errors import RunFailed
@@ -23,33 +23,47 @@ from ..scene import Setup, explicit_dt_estimate
 from .imex import equilibrium_multipliers
 
 
+def as_field(grid, data: np.ndarray) -> ScalarField | FieldCollection:
+    """The state (fields, *cells) as py-pde sees it: one ScalarField per field."""
+    if len(data) == 1:
+        return ScalarField(grid, data[0])
+    return FieldCollection([ScalarField(grid, d) for d in data])
+
+
+def as_array(field: ScalarField | FieldCollection) -> np.ndarray:
+    """Inverse of :func:`as_field`: the state array (fields, *cells), a copy."""
+    return np.array(field.data).reshape(-1, *field.grid.shape)
+
+
 class VesiclePDE(PDEBase):
-    """py-pde wrapper of a one-field :class:`~phasefield_vesicle.model.Model`."""
+    """py-pde wrapper of a :class:`~phasefield_vesicle.model.Model` (phi, or phi and u)."""
 
     def __init__(self, setup: Setup):
         super().__init__()
         self.model = setup.model
         self._w = setup.grid.cell_volumes
 
-    def evolution_rate(self, state: ScalarField, t: float = 0) -> ScalarField:
-        ev = self.model.evaluate(state.data[None])
+    def evolution_rate(self, state, t: float = 0):
+        ev = self.model.evaluate(as_array(state))
         mu, _, _ = equilibrium_multipliers(self.model, ev)
-        rate = -(ev.gradient[0] + np.tensordot(mu, ev.constraint_gradients[:, 0], axes=1))
-        return ScalarField(state.grid, rate)
+        rate = -(ev.gradient + np.tensordot(mu, ev.constraint_gradients, axes=1))
+        return as_field(state.grid, rate)
 
     def make_post_step_hook(self, state, backend="numpy"):
         model, w = self.model, self._w
 
+        nf = len(model.fields)
+        weights = np.tile(w.ravel(), nf)
+
         def project(state_data, t, post_step_data):
-            x = state_data[None]
+            x = state_data.reshape(nf, *w.shape)
             for _ in range(2):
                 values, grads = model.constraint_values(x)
-                g = grads[:, 0]
-                flat = g.reshape(len(g), -1)
-                gram = (flat * w.ravel()) @ flat.T
+                flat = grads.reshape(len(grads), -1)
+                gram = (flat * weights) @ flat.T
                 delta = np.linalg.solve(gram, -(values - model.targets))
-                x = x + np.tensordot(delta, g, axes=1)[None]
-            state_data[...] = x[0]
+                x = x + np.tensordot(delta, grads, axes=1)
+            state_data[...] = x.reshape(state_data.shape)
             return state_data, post_step_data
 
         return project, None
@@ -62,9 +76,9 @@ class _RecordTracker(TrackerBase):
         super().__init__(interrupts=setup.scene.output.every * dt)
         self.setup, self.rec, self.dt = setup, rec, dt
 
-    def handle(self, field: ScalarField, t: float) -> None:
+    def handle(self, field, t: float) -> None:
         step = round(t / self.dt)
-        x = field.data[None].copy()
+        x = as_array(field)
         ev = self.setup.model.evaluate(x)
         previous = self.rec.last.get("row", {}).get("energy", np.inf)
         if ev.energy > previous + 1e-12 * max(abs(previous), 1.0):
@@ -89,7 +103,7 @@ def run_explicit(setup: Setup, rec, start: dict | None = None) -> tuple[str, dic
     tracker = _RecordTracker(setup, rec, dt)
     tracker.reason = "t_end"
     x0, t0 = (setup.state, 0.0) if start is None else (start["state"], float(start["t"]))
-    state = ScalarField(setup.grid.pde_grid, x0[0].copy())
+    state = as_field(setup.grid.pde_grid, x0.copy())
     t_end = min(d.t_end, d.max_steps * dt)
     if start is not None:
         rec.last = {"state": x0, "t": t0, "step": int(start["step"]), "dt": dt,

@@ -61,3 +61,20 @@ def test_explicit_fails_above_its_limit_and_runs_below(prolate, scene_factory):
                           output={"every": 20, "progress": False})
     with pytest.raises(RunFailed, match=r"unstable|NaN"):
         run(unstable)
+
+
+def test_explicit_evolves_both_fields_of_a_two_phase_scene(scene_factory):
+    """py-pde's explicit path on (phi, u): energy decreases, the vesicle area, volume and
+    phase area are held by the projection, and the composition moves."""
+    scene = scene_factory(cells=(40, 100), eps=0.12, initial="prolate", v=0.9,
+                          phases={"fraction": 0.3, "line_tension": 2.0,
+                                  "interface_width": 0.16, "initial": "cap"},
+                          dynamics={"stepper": "explicit", "max_steps": 400,
+                                    "tolerance": 1e-30},
+                          output={"every": 100, "progress": False})
+    setup = build(scene)
+    e0 = setup.model.evaluate(setup.state).energy
+    summary, state = run(scene, return_state=True)
+    assert summary["steps"] == 400 and summary["energy"] < e0
+    assert summary["constraint_drift"] < 1e-8
+    assert not np.allclose(state[1], setup.state[1])

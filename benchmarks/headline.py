@@ -1,0 +1,258 @@
+"""Headline figures of the README, each measured side by side in one run.
+
+1. Time to equilibrium (relative dissipation rate below 1e-6) of the IMEX phase field
+   against py-pde's explicit Euler baseline on the single-phase v = 0.8 prolate
+   (64 x 176, eps = 0.06, configs/default.toml) and the budding scene
+   (configs/budding.toml). The explicit run cannot finish on this machine (it needs
+   ~10^7 steps), so its time is ``T_eq / dt_explicit`` steps times its measured cost
+   per step, where T_eq, the *physical* time the flow needs to equilibrate, comes from a
+   time-accurate IMEX run (RK222, dt <= dt_acc, checked by halving dt_acc). The method
+   is validated on a coarse grid where the explicit run does finish.
+2. 3D step time against its floor: the bare FFT time of the same size times the number
+   of transforms per step (counted by instrumenting scipy.fft).
+3. The sharp solver against the cylindrical phase field for the same equilibrium.
+4. Cost growth: wall time per step against cell count in both geometries.
+
+Writes benchmarks/results/headline.json. ``--quick`` skips the slow parts (for a test
+of the script). Timings are single-threaded (NUMBA_NUM_THREADS=1 is set here).
+
+    python benchmarks/headline.py [--quick]
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import os
+import sys
+import tempfile
+import time
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+import numpy as np
+import scipy.fft
+from common import RESULTS, axisymmetric, machine, time_per_call
+
+from phasefield_vesicle.config import load_scene, scene_from_dict, scene_to_dict
+from phasefield_vesicle.dynamics import TABLEAUX, IMEXStepper
+from phasefield_vesicle.io.results import load_result
+from phasefield_vesicle.run import run
+from phasefield_vesicle.scene import build
+from phasefield_vesicle.sharp import solve_closed
+
+TOL = 1e-6
+CONFIGS = RESULTS.parent.parent / "configs"
+
+
+def config(name: str, **overrides) -> dict:
+    data = scene_to_dict(load_scene(CONFIGS / name))
+    for section, values in overrides.items():
+        data.setdefault(section, {}).update(values)
+    data["dynamics"]["tolerance"] = TOL
+    data["output"]["progress"] = False
+    return data
+
+
+def with_(data: dict, **sections) -> dict:
+    out = copy.deepcopy(data)
+    for section, values in sections.items():
+        out.setdefault(section, {}).update(values)
+    return out
+
+
+def run_series(data: dict) -> tuple[dict, dict]:
+    """Run a scene into a temporary directory; (summary, time series)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        summary = run(scene_from_dict(data), tmp)
+        series = {k: np.asarray(v) for k, v in load_result(tmp).series.items()}
+    return summary, series
+
+
+def equilibration_time(data: dict, dt_acc: float) -> float:
+    """Physical time at which the relative dissipation rate first falls below TOL, from
+    a time-accurate RK222 run (dt adapted up to dt_acc)."""
+    _, series = run_series(with_(data, dynamics={"scheme": "RK222", "dt_max": dt_acc,
+                                                 "linear": "jacobian"}))
+    below = np.flatnonzero(series["rate"] < TOL)
+    if not len(below):
+        raise RuntimeError(f"{data['scene']['name']}: no steady state at dt_acc = {dt_acc}")
+    return float(series["t"][below[0]])
+
+
+def imex_against_explicit(data: dict, dt_acc: float, explicit_seconds: float,
+                          explicit_dt: float | None = None) -> dict:
+    """IMEX time to equilibrium, and the explicit baseline's measured cost per step times
+    the steps it needs (T_eq / dt)."""
+    t0 = time.perf_counter()
+    imex = run(scene_from_dict(data))
+    imex_wall = time.perf_counter() - t0
+    t_eq = [equilibration_time(data, dt) for dt in (dt_acc, dt_acc / 2)]
+    expl = with_(data, output={"every": 1000},
+                 dynamics={"stepper": "explicit", "wall_limit": explicit_seconds,
+                                 **({"dt": explicit_dt} if explicit_dt else {})})
+    expl_summary, series = run_series(expl)
+    dt = float(series["dt"][-1])
+    per_step = expl_summary["wall_seconds"] / expl_summary["steps"]
+    steps = t_eq[1] / dt
+    return {
+        "scene": data["scene"]["name"], "cells": data["grid"]["cells"],
+        "interface_width": data["grid"]["interface_width"],
+        "imex_seconds": round(imex_wall, 2), "imex_steps": imex["steps"],
+        "imex_rejected": imex["rejected_steps"], "imex_energy": imex["energy"],
+        "physical_equilibration_time": t_eq[1],
+        "physical_equilibration_time_at_2dt": t_eq[0], "dt_accurate": dt_acc / 2,
+        "explicit_dt": dt, "explicit_seconds_per_step": per_step,
+        "explicit_steps_needed": steps, "explicit_seconds_projected": steps * per_step,
+        "speedup": steps * per_step / imex_wall,
+        "explicit_rate_reached": float(series["rate"][-1]),
+        "explicit_steps_measured": expl_summary["steps"],
+    }
+
+
+def validate_projection() -> dict:
+    """On a coarse grid the explicit run finishes: its measured time to equilibrium
+    against the projection the headline uses."""
+    data = axisymmetric(0.8, 0.3, 0.15, dynamics={"tolerance": TOL})
+    t_eq = equilibration_time(data, 0.1)
+    expl = with_(data, dynamics={"stepper": "explicit"}, output={"every": 1000})
+    summary, series = run_series(expl)
+    below = np.flatnonzero(series["rate"] < TOL)
+    t_measured = float(series["t"][below[0]]) if len(below) else float("nan")
+    dt = float(series["dt"][-1])
+    return {
+        "cells": data["grid"]["cells"], "interface_width": 0.3,
+        "explicit_steps": summary["steps"], "explicit_seconds": summary["wall_seconds"],
+        "explicit_equilibration_time": t_measured,
+        "projected_equilibration_time": t_eq,
+        "projected_steps": t_eq / dt, "relative_error": t_eq / t_measured - 1,
+        "explicit_stop_reason": summary["stop_reason"],
+    }
+
+
+class FFTCounter:
+    """Counts (and times) the scipy.fft transforms called while active."""
+
+    names = ("rfftn", "irfftn", "fftn", "ifftn", "dctn", "idctn")
+
+    def __enter__(self):
+        self.counts = dict.fromkeys(self.names, 0)
+        self._orig = {n: getattr(scipy.fft, n) for n in self.names}
+        for name in self.names:
+            def wrapped(*a, _n=name, **k):
+                self.counts[_n] += 1
+                return self._orig[_n](*a, **k)
+            setattr(scipy.fft, name, wrapped)
+        return self
+
+    def __exit__(self, *exc):
+        for name, fn in self._orig.items():
+            setattr(scipy.fft, name, fn)
+
+
+def step_timer(data: dict, linear: str, steps: int = 3):
+    """(seconds per accepted IMEX RK111 step, FFT calls per step) from the initial state."""
+    setup = build(scene_from_dict(data))
+    stepper = IMEXStepper(setup.model, TABLEAUX["RK111"], linear)
+    x, ev = setup.state, setup.model.evaluate(setup.state)
+    dt = 1e-3
+    stepper.step(x, ev, dt)  # compile and warm caches
+    with FFTCounter() as counter:
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            res = stepper.step(x, ev, dt)
+            if res.ok:
+                x, ev = res.state, res.evaluation
+        seconds = (time.perf_counter() - t0) / steps
+    return seconds, {k: v / steps for k, v in counter.counts.items() if v}, setup
+
+
+def three_d_floor(n: int, phases: bool) -> dict:
+    data = {
+        "scene": {"name": f"3d-{n}", "geometry": "3d"},
+        "membrane": {"initial": "prolate", "reduced_volume": 0.9},
+        "grid": {"cells": [n, n, n], "interface_width": 0.14, "box": [4.0, 4.0, 4.0]},
+        "dynamics": {"linear": "stabilized"},
+        "output": {"progress": False},
+    }
+    if phases:
+        data["phases"] = {"fraction": 0.25, "line_tension": 5.0, "interface_width": 0.16,
+                          "initial": "random", "noise": 0.3, "seed": 1}
+    seconds, ffts, _ = step_timer(data, "stabilized")
+    a = np.random.default_rng(0).standard_normal((n, n, n))
+    fa = scipy.fft.rfftn(a)
+    t_r = time_per_call(lambda: scipy.fft.rfftn(a), 10)
+    t_i = time_per_call(lambda: scipy.fft.irfftn(fa, a.shape), 10)
+    floor = ffts.get("rfftn", 0) * t_r + ffts.get("irfftn", 0) * t_i
+    return {"cells": n**3, "fields": 2 if phases else 1, "step_seconds": seconds,
+            "ffts_per_step": ffts, "rfftn_seconds": t_r, "irfftn_seconds": t_i,
+            "fft_floor_seconds": floor, "step_over_floor": seconds / floor if floor else None,
+            "steps_per_5_minutes": 300 / seconds}
+
+
+def cost_growth(quick: bool) -> list[dict]:
+    rows = []
+    for scale in ((0.5, 1.0) if quick else (0.5, 1.0, 1.5, 2.0)):
+        data = config("default.toml", grid={"cells": [round(64 * scale),
+                                                              round(176 * scale)]})
+        data["grid"]["interface_width"] = 0.06 / scale
+        seconds, _, setup = step_timer(data, "jacobian")
+        rows.append({"geometry": "axisymmetric", "linear": "jacobian",
+                     "cells": int(np.prod(setup.grid.shape)), "step_seconds": seconds})
+    for n in ((24, 32) if quick else (24, 32, 48, 64)):
+        r = three_d_floor(n, phases=False)
+        rows.append({"geometry": "3d", "linear": "stabilized", "cells": r["cells"],
+                     "step_seconds": r["step_seconds"]})
+    for geom in ("axisymmetric", "3d"):
+        sel = [r for r in rows if r["geometry"] == geom]
+        slope = np.polyfit(np.log([r["cells"] for r in sel]),
+                           np.log([r["step_seconds"] for r in sel]), 1)[0]
+        for r in sel:
+            r["exponent"] = float(slope)
+    return rows
+
+
+def sharp_against_phase_field(prolate: dict) -> dict:
+    t0 = time.perf_counter()
+    sol = solve_closed(0.8)
+    sharp_wall = time.perf_counter() - t0
+    summary = run(scene_from_dict(prolate))
+    return {"reduced_volume": 0.8, "sharp_seconds": sharp_wall, "sharp_energy": sol.energy,
+            "phase_field_seconds": summary["wall_seconds"],
+            "phase_field_energy_diffuse": summary["energy"],
+            "phase_field_energy_sharp_surface": summary["energy_sharp"],
+            "relative_error_sharp_surface": summary["energy_sharp"] / sol.energy - 1,
+            "relative_error_diffuse": summary["energy"] / sol.energy - 1,
+            "ratio": summary["wall_seconds"] / sharp_wall}
+
+
+def main() -> None:
+    quick = "--quick" in sys.argv
+    out = {"machine": machine(), "threads": 1, "tolerance": TOL}
+    prolate = config("default.toml", membrane={"reduced_volume": 0.8})
+    prolate["scene"]["name"] = "prolate-v0.8"
+    budding = config("budding.toml")
+    if quick:
+        prolate["grid"].update(cells=[40, 110], interface_width=0.12)
+        budding["grid"].update(cells=[36, 110], interface_width=0.12)
+        budding["phases"]["interface_width"] = 0.16
+    out["imex_vs_explicit"] = [imex_against_explicit(prolate, 0.2, 5 if quick else 30)]
+    print(out["imex_vs_explicit"][-1], flush=True)
+    out["imex_vs_explicit"].append(imex_against_explicit(budding, 0.2, 5 if quick else 30))
+    print(out["imex_vs_explicit"][-1], flush=True)
+    if not quick:
+        out["projection_check"] = validate_projection()
+        print(out["projection_check"], flush=True)
+    out["three_d"] = [three_d_floor(n, True) for n in ((24,) if quick else (48, 64))]
+    print(out["three_d"], flush=True)
+    out["sharp_vs_phase_field"] = sharp_against_phase_field(prolate)
+    print(out["sharp_vs_phase_field"], flush=True)
+    out["cost_growth"] = cost_growth(quick)
+    print(out["cost_growth"], flush=True)
+    if not quick:
+        RESULTS.mkdir(exist_ok=True)
+        (RESULTS / "headline.json").write_text(json.dumps(out, indent=1, default=float))
+
+
+if __name__ == "__main__":
+    main()
