@@ -7,7 +7,11 @@
    ~10^7 steps), so its time is ``T_eq / dt_explicit`` steps times its measured cost
    per step, where T_eq, the *physical* time the flow needs to equilibrate, comes from a
    time-accurate IMEX run (RK222, dt <= dt_acc, checked by halving dt_acc). The method
-   is validated on a coarse grid where the explicit run does finish.
+   is validated on a coarse grid where the explicit run does finish. On the budding
+   scene even the time-accurate run is too long (its slowest mode, the domain settling
+   into the bud, takes T >> 10): it runs for a wall-clock budget, and the physical time
+   it reached, still short of equilibrium, gives a lower bound on T_eq and so on the
+   explicit time and the speed-up (``lower_bound`` in the JSON).
 2. 3D step time against its floor: the bare FFT time of the same size times the number
    of transforms per step (counted by instrumenting scipy.fft).
 3. The sharp solver against the cylindrical phase field for the same equilibrium.
@@ -33,6 +37,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 import numpy as np
 import scipy.fft
 from common import RESULTS, axisymmetric, machine, time_per_call
+from pde import CahnHilliardPDE, ScalarField
 
 from phasefield_vesicle.config import load_scene, scene_from_dict, scene_to_dict
 from phasefield_vesicle.dynamics import TABLEAUX, IMEXStepper
@@ -69,42 +74,73 @@ def run_series(data: dict) -> tuple[dict, dict]:
     return summary, series
 
 
-def equilibration_time(data: dict, dt_acc: float) -> float:
+def equilibration_time(data: dict, dt_acc: float, wall: float | None = None
+                       ) -> tuple[float, bool]:
     """Physical time at which the relative dissipation rate first falls below TOL, from
-    a time-accurate RK222 run (dt adapted up to dt_acc)."""
+    a time-accurate RK222 run (dt adapted up to dt_acc); (time, reached). A run stopped
+    by the wall-clock limit ``wall`` first gives the time it reached: a lower bound."""
     _, series = run_series(with_(data, dynamics={"scheme": "RK222", "dt_max": dt_acc,
-                                                 "linear": "jacobian"}))
+                                                 "linear": "jacobian", "wall_limit": wall}))
     below = np.flatnonzero(series["rate"] < TOL)
-    if not len(below):
+    if len(below):
+        return float(series["t"][below[0]]), True
+    if wall is None:
         raise RuntimeError(f"{data['scene']['name']}: no steady state at dt_acc = {dt_acc}")
-    return float(series["t"][below[0]])
+    return float(series["t"][-1]), False
+
+
+def bare_explicit_step(data: dict, steps: int = 5000) -> float:
+    """Seconds per step of py-pde's own explicit Cahn-Hilliard solver (numba, two
+    Laplacians and a cubic per step) on the scene's grid: what any explicit py-pde
+    fourth-order flow costs per step at least, whatever its energy."""
+    grid = build(scene_from_dict(data)).grid.pde_grid
+    eq, dt = CahnHilliardPDE(), 1e-9
+    state = ScalarField.random_uniform(grid, -0.1, 0.1, rng=np.random.default_rng(0))
+
+    def solve(n: int) -> float:
+        t0 = time.perf_counter()
+        eq.solve(state, t_range=n * dt, dt=dt, tracker=None, solver="explicit")
+        return time.perf_counter() - t0
+
+    # each solve compiles its stepper: the difference of two lengths cancels that
+    solve(10)
+    return (solve(3 * steps) - solve(steps)) / (2 * steps)
 
 
 def imex_against_explicit(data: dict, dt_acc: float, explicit_seconds: float,
-                          explicit_dt: float | None = None) -> dict:
+                          accurate_wall: float | None = None) -> dict:
     """IMEX time to equilibrium, and the explicit baseline's measured cost per step times
-    the steps it needs (T_eq / dt)."""
+    the steps it needs (T_eq / dt). T_eq is checked by halving dt_acc; with
+    ``accurate_wall`` it is the lower bound the time-accurate run reached in that time,
+    and so are the explicit time and the speed-up."""
     t0 = time.perf_counter()
     imex = run(scene_from_dict(data))
     imex_wall = time.perf_counter() - t0
-    t_eq = [equilibration_time(data, dt) for dt in (dt_acc, dt_acc / 2)]
+    if accurate_wall is None:
+        (t_2dt, _), (t_eq, reached) = (equilibration_time(data, dt) for dt in
+                                       (dt_acc, dt_acc / 2))
+    else:
+        t_2dt, (t_eq, reached) = None, equilibration_time(data, dt_acc / 2, accurate_wall)
     expl = with_(data, output={"every": 1000},
-                 dynamics={"stepper": "explicit", "wall_limit": explicit_seconds,
-                                 **({"dt": explicit_dt} if explicit_dt else {})})
+                 dynamics={"stepper": "explicit", "wall_limit": explicit_seconds})
     expl_summary, series = run_series(expl)
     dt = float(series["dt"][-1])
     per_step = expl_summary["wall_seconds"] / expl_summary["steps"]
-    steps = t_eq[1] / dt
+    steps = t_eq / dt
+    bare = bare_explicit_step(data)
     return {
         "scene": data["scene"]["name"], "cells": data["grid"]["cells"],
         "interface_width": data["grid"]["interface_width"],
         "imex_seconds": round(imex_wall, 2), "imex_steps": imex["steps"],
         "imex_rejected": imex["rejected_steps"], "imex_energy": imex["energy"],
-        "physical_equilibration_time": t_eq[1],
-        "physical_equilibration_time_at_2dt": t_eq[0], "dt_accurate": dt_acc / 2,
+        "physical_equilibration_time": t_eq, "lower_bound": not reached,
+        "physical_equilibration_time_at_2dt": t_2dt, "dt_accurate": dt_acc / 2,
         "explicit_dt": dt, "explicit_seconds_per_step": per_step,
         "explicit_steps_needed": steps, "explicit_seconds_projected": steps * per_step,
         "speedup": steps * per_step / imex_wall,
+        "bare_explicit_seconds_per_step": bare,
+        "explicit_seconds_projected_at_bare_cost": steps * bare,
+        "speedup_at_bare_cost": steps * bare / imex_wall,
         "explicit_rate_reached": float(series["rate"][-1]),
         "explicit_steps_measured": expl_summary["steps"],
     }
@@ -114,7 +150,7 @@ def validate_projection() -> dict:
     """On a coarse grid the explicit run finishes: its measured time to equilibrium
     against the projection the headline uses."""
     data = axisymmetric(0.8, 0.3, 0.15, dynamics={"tolerance": TOL})
-    t_eq = equilibration_time(data, 0.1)
+    t_eq, _ = equilibration_time(data, 0.1)
     expl = with_(data, dynamics={"stepper": "explicit"}, output={"every": 1000})
     summary, series = run_series(expl)
     below = np.flatnonzero(series["rate"] < TOL)
@@ -168,15 +204,16 @@ def step_timer(data: dict, linear: str, steps: int = 3):
 
 
 def three_d_floor(n: int, phases: bool) -> dict:
+    eps = max(0.14, 2.5 * 4.0 / n)
     data = {
         "scene": {"name": f"3d-{n}", "geometry": "3d"},
-        "membrane": {"initial": "prolate", "reduced_volume": 0.9},
-        "grid": {"cells": [n, n, n], "interface_width": 0.14, "box": [4.0, 4.0, 4.0]},
+        "membrane": {"initial": "sphere"},
+        "grid": {"cells": [n, n, n], "interface_width": eps, "box": [4.0, 4.0, 4.0]},
         "dynamics": {"linear": "stabilized"},
         "output": {"progress": False},
     }
     if phases:
-        data["phases"] = {"fraction": 0.25, "line_tension": 5.0, "interface_width": 0.16,
+        data["phases"] = {"fraction": 0.25, "line_tension": 5.0, "interface_width": 1.2 * eps,
                           "initial": "random", "noise": 0.3, "seed": 1}
     seconds, ffts, _ = step_timer(data, "stabilized")
     a = np.random.default_rng(0).standard_normal((n, n, n))
@@ -191,20 +228,23 @@ def three_d_floor(n: int, phases: bool) -> dict:
 
 
 def cost_growth(quick: bool) -> list[dict]:
+    """Seconds per step against cells: cylindrical with both linear parts, 3D stabilized;
+    the exponent is the least-squares slope of log time against log cells."""
     rows = []
     for scale in ((0.5, 1.0) if quick else (0.5, 1.0, 1.5, 2.0)):
         data = config("default.toml", grid={"cells": [round(64 * scale),
-                                                              round(176 * scale)]})
-        data["grid"]["interface_width"] = 0.06 / scale
-        seconds, _, setup = step_timer(data, "jacobian")
-        rows.append({"geometry": "axisymmetric", "linear": "jacobian",
-                     "cells": int(np.prod(setup.grid.shape)), "step_seconds": seconds})
-    for n in ((24, 32) if quick else (24, 32, 48, 64)):
+                                                      round(176 * scale)]})
+        data["grid"]["interface_width"] = 0.07 / scale  # >= 2 h at every scale
+        for linear in ("jacobian", "stabilized"):
+            seconds, _, setup = step_timer(data, linear)
+            rows.append({"geometry": "axisymmetric", "linear": linear,
+                         "cells": int(np.prod(setup.grid.shape)), "step_seconds": seconds})
+    for n in ((32, 40) if quick else (32, 40, 48, 64)):
         r = three_d_floor(n, phases=False)
         rows.append({"geometry": "3d", "linear": "stabilized", "cells": r["cells"],
                      "step_seconds": r["step_seconds"]})
-    for geom in ("axisymmetric", "3d"):
-        sel = [r for r in rows if r["geometry"] == geom]
+    for key in dict.fromkeys((r["geometry"], r["linear"]) for r in rows):
+        sel = [r for r in rows if (r["geometry"], r["linear"]) == key]
         slope = np.polyfit(np.log([r["cells"] for r in sel]),
                            np.log([r["step_seconds"] for r in sel]), 1)[0]
         for r in sel:
@@ -236,14 +276,16 @@ def main() -> None:
         prolate["grid"].update(cells=[40, 110], interface_width=0.12)
         budding["grid"].update(cells=[36, 110], interface_width=0.12)
         budding["phases"]["interface_width"] = 0.16
-    out["imex_vs_explicit"] = [imex_against_explicit(prolate, 0.2, 5 if quick else 30)]
+    out["imex_vs_explicit"] = [imex_against_explicit(prolate, 0.2 if quick else 0.1,
+                                                     5 if quick else 30)]
     print(out["imex_vs_explicit"][-1], flush=True)
-    out["imex_vs_explicit"].append(imex_against_explicit(budding, 0.2, 5 if quick else 30))
+    out["imex_vs_explicit"].append(imex_against_explicit(budding, 0.2, 5 if quick else 30,
+                                                         30 if quick else 300))
     print(out["imex_vs_explicit"][-1], flush=True)
     if not quick:
         out["projection_check"] = validate_projection()
         print(out["projection_check"], flush=True)
-    out["three_d"] = [three_d_floor(n, True) for n in ((24,) if quick else (48, 64))]
+    out["three_d"] = [three_d_floor(n, True) for n in ((32,) if quick else (48, 64))]
     print(out["three_d"], flush=True)
     out["sharp_vs_phase_field"] = sharp_against_phase_field(prolate)
     print(out["sharp_vs_phase_field"], flush=True)

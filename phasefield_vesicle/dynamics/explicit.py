@@ -20,7 +20,7 @@ from pde.trackers.base import FinishedSimulation, TrackerBase
 
 from ..errors import RunFailed
 from ..scene import Setup, explicit_dt_estimate
-from .imex import equilibrium_multipliers
+from .imex import combine, equilibrium_multipliers
 
 
 def as_field(grid, data: np.ndarray) -> ScalarField | FieldCollection:
@@ -46,7 +46,7 @@ class VesiclePDE(PDEBase):
     def evolution_rate(self, state, t: float = 0):
         ev = self.model.evaluate(as_array(state))
         mu, _, _ = equilibrium_multipliers(self.model, ev)
-        rate = -(ev.gradient + np.tensordot(mu, ev.constraint_gradients, axes=1))
+        rate = -(ev.gradient + combine(mu, ev.constraint_gradients))
         return as_field(state.grid, rate)
 
     def make_post_step_hook(self, state, backend="numpy"):
@@ -62,7 +62,7 @@ class VesiclePDE(PDEBase):
                 flat = grads.reshape(len(grads), -1)
                 gram = (flat * weights) @ flat.T
                 delta = np.linalg.solve(gram, -(values - model.targets))
-                x = x + np.tensordot(delta, grads, axes=1)
+                x = x + combine(delta, grads)
             state_data[...] = x.reshape(state_data.shape)
             return state_data, post_step_data
 

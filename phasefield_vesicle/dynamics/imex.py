@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model import Evaluation, Model
+from ..model import Evaluation, Model, kernels
 from .linear import LINEAR_PARTS
 from .tableaux import IMEXTableau
 
@@ -70,7 +70,10 @@ class IMEXStepper:
         model = self.model
         targets = model.targets
         scale = model.scales
-        x = base + np.tensordot(mu, dirs, axes=1)
+        x = base + combine(mu, dirs)
+        n = len(self._w)
+        nf = len(base)
+        weighted = (dirs.reshape(len(dirs), nf, n) * self._w).reshape(len(dirs), -1)
         err = np.inf
         for it in range(self.max_newton + 1):
             values, grads = model.constraint_values(x)
@@ -78,13 +81,10 @@ class IMEXStepper:
             err = float(np.max(np.abs(residual) / scale))
             if not np.isfinite(err) or err < 1e-14 or it == self.max_newton:
                 break
-            n = len(self._w)
-            jac = grads.reshape(len(grads), -1, n).transpose(1, 0, 2)  # (field, c, cell)
-            jac = sum(gf @ (df * self._w).T for gf, df in
-                      zip(jac, dirs.reshape(len(dirs), -1, n).transpose(1, 0, 2), strict=True))
+            jac = grads.reshape(len(grads), -1) @ weighted.T  # dC_c / dmu_d
             delta = np.linalg.lstsq(jac, -residual, rcond=1e-12)[0]
             mu = mu + delta
-            x = x + np.tensordot(delta, dirs, axes=1)
+            x = x + combine(delta, dirs)
         return x, mu, it, err
 
     def step(self, x0: np.ndarray, ev0: Evaluation, dt: float) -> StepResult:
@@ -132,6 +132,14 @@ class IMEXStepper:
                 False, x0, None, mu, f"energy rose by {ev.energy - ev0.energy:.3e}", its
             )
         return StepResult(True, x, ev, mu, "", its)
+
+
+def combine(coefficients: np.ndarray, arrays: np.ndarray) -> np.ndarray:
+    """sum_c coefficients[c] arrays[c], in one fused pass (np.tensordot copies)."""
+    out = np.empty(arrays.shape[1:])
+    kernels.combine(np.asarray(coefficients, dtype=float),
+                    np.ascontiguousarray(arrays).reshape(len(arrays), -1), out.reshape(-1))
+    return out
 
 
 def equilibrium_multipliers(model: Model, ev: Evaluation) -> tuple[np.ndarray, float, float]:

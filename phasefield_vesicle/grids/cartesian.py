@@ -98,10 +98,14 @@ class CartesianBackend(StencilGrid):
         """x = (I + tau (a2 L^2 - a1 L + a0))^-1 b by a real FFT."""
         p = symbol(self.laplace_eigenvalues(), a2, a1, a0)
         shape = self.shape
+        cache: dict[float, np.ndarray] = {}  # 1 / (1 + tau p) of the last tau
 
         def solve(b: np.ndarray, tau: float) -> np.ndarray:
+            if tau not in cache:
+                cache.clear()
+                cache[tau] = 1.0 / (1.0 + tau * p)
             bh = scipy.fft.rfftn(b)
-            bh /= 1.0 + tau * p
+            bh *= cache[tau]
             return scipy.fft.irfftn(bh, s=shape)
 
         return solve

@@ -15,6 +15,7 @@ import numpy as np
 from scipy import sparse
 
 from ..grids import GridBackend
+from . import kernels
 
 
 class Workspace:
@@ -26,10 +27,20 @@ class Workspace:
         self.phi = state[0]
         self.w = grid.cell_volumes.ravel()
         self._lap_phi: np.ndarray | None = None
+        self._volume_weight: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
     def laplace_matrix(self) -> sparse.csr_matrix:
         return self.grid.laplace_matrix()
+
+    @property
+    def volume_weight(self) -> tuple[np.ndarray, np.ndarray]:
+        """(psi(phi), psi'(phi)), flat: the volume functional's weight and derivative."""
+        if self._volume_weight is None:
+            psi, dpsi = np.empty(self.phi.size), np.empty(self.phi.size)
+            kernels.volume_weight(self.phi.ravel(), psi, dpsi)
+            self._volume_weight = psi, dpsi
+        return self._volume_weight
 
     @property
     def lap_phi(self) -> np.ndarray:

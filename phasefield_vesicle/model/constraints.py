@@ -53,7 +53,9 @@ class VolumeConstraint:
     name = "volume"
 
     def value_gradient(self, ws: Workspace, grad: np.ndarray) -> float:
-        return kernels.volume_value_gradient(ws.phi.ravel(), ws.w, grad[0].reshape(-1))
+        psi, dpsi = ws.volume_weight
+        grad[0].reshape(-1)[:] = dpsi
+        return float(ws.w @ psi)
 
     def hessian(self, ws: Workspace) -> dict:
         p = ws.phi.ravel()
@@ -81,10 +83,9 @@ class CentreConstraint:
     def value_gradient(self, ws: Workspace, grad: np.ndarray) -> float:
         if self._xw is None:
             self._xw = self.x * ws.w
-        g = grad[0].reshape(-1)
-        value = kernels.volume_value_gradient(ws.phi.ravel(), self._xw, g)
-        g *= self.x
-        return value
+        psi, dpsi = ws.volume_weight
+        np.multiply(self.x, dpsi, out=grad[0].reshape(-1))
+        return float(self._xw @ psi)
 
     def hessian(self, ws: Workspace) -> dict:
         p = ws.phi.ravel()

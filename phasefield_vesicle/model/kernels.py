@@ -53,13 +53,25 @@ def area_value_gradient(phi, lap, w, eps, grad):
 
 
 @nb.njit(cache=True)
-def volume_value_gradient(phi, w, grad):
-    """V_psi = sum w psi(phi), grad = psi'(phi) = (1 - phi^2)(a + b phi^2)."""
-    total = 0.0
+def volume_weight(phi, psi, dpsi):
+    """psi(phi) = 1/2 + a (phi - phi^3/3) + b (phi^3/3 - phi^5/5), dpsi = psi'(phi) =
+    (1 - phi^2)(a + b phi^2): one pass, shared by the volume and the centre constraints."""
     for i in range(phi.size):
         p = phi[i]
         p2 = p * p
         p3 = p * p2
-        total += w[i] * (0.5 + VOLUME_A * (p - p3 / 3.0) + VOLUME_B * (p3 / 3.0 - p3 * p2 / 5.0))
-        grad[i] = (1.0 - p2) * (VOLUME_A + VOLUME_B * p2)
-    return total
+        psi[i] = 0.5 + VOLUME_A * (p - p3 / 3.0) + VOLUME_B * (p3 / 3.0 - p3 * p2 / 5.0)
+        dpsi[i] = (1.0 - p2) * (VOLUME_A + VOLUME_B * p2)
+
+
+@nb.njit(cache=True)
+def combine(coefficients, arrays, out):
+    """out = sum_c coefficients[c] arrays[c] (arrays flattened to (n_c, n)): one pass."""
+    n = out.size
+    for i in range(n):
+        out[i] = 0.0
+    for c in range(coefficients.size):
+        a = coefficients[c]
+        if a != 0.0:
+            for i in range(n):
+                out[i] += a * arrays[c, i]
