@@ -18,9 +18,10 @@
 4. Cost growth: wall time per step against cell count in both geometries.
 
 Writes benchmarks/results/headline.json. ``--quick`` skips the slow parts (for a test
-of the script). Timings are single-threaded (NUMBA_NUM_THREADS=1 is set here).
+of the script); ``--table`` prints the README's table from the JSON.
+Timings are single-threaded (NUMBA_NUM_THREADS=1 is set here; BLAS by the package).
 
-    python benchmarks/headline.py [--quick]
+    python benchmarks/headline.py [--quick | --table]
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ import numpy as np
 import scipy.fft
 from common import RESULTS, axisymmetric, machine, time_per_call
 from pde import CahnHilliardPDE, ScalarField
+from pde.solvers import ExplicitSolver
 
 from phasefield_vesicle.config import load_scene, scene_from_dict, scene_to_dict
 from phasefield_vesicle.dynamics import TABLEAUX, IMEXStepper
@@ -96,15 +98,11 @@ def bare_explicit_step(data: dict, steps: int = 5000) -> float:
     grid = build(scene_from_dict(data)).grid.pde_grid
     eq, dt = CahnHilliardPDE(), 1e-9
     state = ScalarField.random_uniform(grid, -0.1, 0.1, rng=np.random.default_rng(0))
-
-    def solve(n: int) -> float:
-        t0 = time.perf_counter()
-        eq.solve(state, t_range=n * dt, dt=dt, tracker=None, solver="explicit")
-        return time.perf_counter() - t0
-
-    # each solve compiles its stepper: the difference of two lengths cancels that
-    solve(10)
-    return (solve(3 * steps) - solve(steps)) / (2 * steps)
+    stepper = ExplicitSolver(eq, backend="numba").make_stepper(state, dt)
+    stepper(state, 0.0, 10 * dt)  # compiled once, here
+    t0 = time.perf_counter()
+    stepper(state, 0.0, steps * dt)
+    return (time.perf_counter() - t0) / steps
 
 
 def imex_against_explicit(data: dict, dt_acc: float, explicit_seconds: float,
@@ -266,7 +264,48 @@ def sharp_against_phase_field(prolate: dict) -> dict:
             "ratio": summary["wall_seconds"] / sharp_wall}
 
 
+def table(out: dict) -> str:
+    """The README's table of the headline figures, from headline.json."""
+    lines = [f"Measured on {out['machine']}, one thread, by one run of "
+             "`python benchmarks/headline.py`.", "",
+             "| figure | measured | against | target |", "|---|---|---|---|"]
+    for r in out["imex_vs_explicit"]:
+        bound = ">= " if r["lower_bound"] else ""
+        lines.append(
+            f"| {r['scene']} {r['cells'][0]} x {r['cells'][1]}, eps {r['interface_width']}: "
+            f"IMEX to rate 1e-6 | {r['imex_seconds']:.1f} s ({r['imex_steps']} steps) | "
+            f"explicit py-pde {bound}{r['explicit_seconds_projected']:.3g} s projected "
+            f"({bound}{r['explicit_steps_needed']:.2g} steps x "
+            f"{1e3 * r['explicit_seconds_per_step']:.2f} ms): {bound}"
+            f"{r['speedup']:.0f}x; at py-pde's bare Cahn-Hilliard step cost "
+            f"({1e6 * r['bare_explicit_seconds_per_step']:.0f} us): {bound}"
+            f"{r['speedup_at_bare_cost']:.0f}x | >= 100x |")
+    for r in out["three_d"]:
+        n = round(r["cells"] ** (1 / 3))
+        lines.append(
+            f"| 3D two-phase step, {n}^3 | {1e3 * r['step_seconds']:.0f} ms | FFT floor "
+            f"{1e3 * r['fft_floor_seconds']:.1f} ms ({r['ffts_per_step']['rfftn']:.0f} + "
+            f"{r['ffts_per_step']['irfftn']:.0f} transforms): {r['step_over_floor']:.1f}x; "
+            f"1000 steps in {1000 * r['step_seconds']:.0f} s | 2x floor; 64^3: 1000 steps "
+            "< 300 s |")
+    r = out["sharp_vs_phase_field"]
+    lines.append(
+        f"| prolate v = 0.8: sharp solver | {r['sharp_seconds']:.2f} s, E = "
+        f"{r['sharp_energy']:.4f} | phase field {r['phase_field_seconds']:.1f} s, E(phi = 0) "
+        f"off by {r['relative_error_sharp_surface']:.1e}: {r['ratio']:.0f}x slower | |")
+    for key in dict.fromkeys((c["geometry"], c["linear"]) for c in out["cost_growth"]):
+        sel = [c for c in out["cost_growth"] if (c["geometry"], c["linear"]) == key]
+        lines.append(
+            f"| step time against cells, {key[0]} {key[1]} | N^{sel[0]['exponent']:.2f} "
+            f"({sel[0]['cells']} -> {sel[-1]['cells']} cells: {1e3 * sel[0]['step_seconds']:.1f}"
+            f" -> {1e3 * sel[-1]['step_seconds']:.0f} ms) | | N or N log N |")
+    return "\n".join(lines)
+
+
 def main() -> None:
+    if "--table" in sys.argv:
+        print(table(json.loads((RESULTS / "headline.json").read_text())))
+        return
     quick = "--quick" in sys.argv
     out = {"machine": machine(), "threads": 1, "tolerance": TOL}
     prolate = config("default.toml", membrane={"reduced_volume": 0.8})

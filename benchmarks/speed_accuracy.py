@@ -5,7 +5,7 @@ two-phase budding scene just below its threshold (v = 0.9, fraction 0.1, sigma =
 the sharp solver buds at 3.375) and the prolate at v = 0.9 on the 3D grid. Methods:
 the sharp BVP solver (tolerance swept), the cylindrical phase field with the IMEX
 stepper (interface width, grid spacing h = eps / 2.5 and tolerance swept), the
-same with py-pde's explicit Euler (the coarsest point only: finer ones take days) and
+same with py-pde's explicit Euler (the two coarsest points: finer ones take hours) and
 the 3D phase field (stabilized IMEX). Errors: relative energy error (the energy of the
 phi = 0 surface, measured sharp, against the sharp energy) and the largest distance of
 the phi = 0 meridian to the sharp one, both centred on their volume centroid.
@@ -75,7 +75,8 @@ def shape_distance(rz: np.ndarray, ref: np.ndarray) -> float:
     return float(np.abs(MeridianDistance(centred(ref))(*centred(rz).T)).max())
 
 
-def reference(scene: str, tol: float = 1e-8):
+def reference(scene: str, tol: float = 1e-10):
+    """(energy, meridian, wall seconds): the exact sphere, or the sharp solver at tol."""
     if scene == "sphere":
         t = np.linspace(0, np.pi, 400)
         return 4 * np.pi, np.stack([np.sin(t), np.cos(t)], 1), 0.0
@@ -95,10 +96,10 @@ def phase_field(scene: str, eps: float, method: str, tolerance: float = 1e-6) ->
     if v is None:
         data["membrane"] = {"initial": "sphere"}
     if method == "explicit":
-        data["dynamics"]["stepper"] = "explicit"
+        data["dynamics"].update(stepper="explicit", max_steps=400000)
         data["output"]["every"] = 1000
-    if method == "3d":
-        box = [2 * data["grid"]["box"][0]] * 2 + [data["grid"]["box"][1]]
+    if method == "3d":  # a tighter box than the cylindrical one: 4 eps to spare
+        box = [2 * (0.9 + 4 * eps)] * 2 + [2 * (1.6 + 4 * eps)]
         data["scene"]["geometry"] = "3d"
         data["grid"].update(box=box, cells=[round(b / h) for b in box])
         data["dynamics"].update(linear="stabilized", dt_max=1.0)
@@ -115,7 +116,7 @@ def main() -> None:
     quick = "--quick" in sys.argv
     plan = {
         "sphere": {"imex": (0.2, 0.12, 0.08, 0.06)},
-        "prolate": {"imex": (0.2, 0.12, 0.08, 0.06), "explicit": (0.3,), "3d": (0.2, 0.16)},
+        "prolate": {"imex": (0.2, 0.12, 0.08, 0.06), "explicit": (0.4, 0.3), "3d": (0.24, 0.2)},
         "budding": {"imex": (0.12, 0.1, 0.08)},
     }
     tolerances = (1e-4, 1e-6)
@@ -126,7 +127,7 @@ def main() -> None:
     for scene, methods in plan.items():
         energy_ref, rz_ref, _ = reference(scene)
         if scene != "sphere":
-            for tol in (1e-3, 1e-5, 1e-8):
+            for tol in (1e-2, 1e-4, 1e-6, 1e-8):
                 energy, rz, wall = reference(scene, tol)
                 rows.append({"scene": scene, "method": "sharp", "eps": 0, "h": 0,
                              "tolerance": tol, "cells": len(rz), "steps": 0,
@@ -172,31 +173,48 @@ def pareto(points: np.ndarray) -> np.ndarray:
 
 
 def chart(rows: list[dict], path) -> None:
+    """Error against wall time: markers per method, a line along each refinement path
+    (one method, one tolerance, eps decreasing), the Pareto front over all methods."""
+    from matplotlib.ticker import NullFormatter
+
     scenes = list(dict.fromkeys(r["scene"] for r in rows))
-    fig, axes = plt.subplots(2, len(scenes), figsize=(4.2 * len(scenes), 7.5), squeeze=False)
+    fig, axes = plt.subplots(2, len(scenes), figsize=(4.4 * len(scenes), 7.8), squeeze=False)
     methods = list(dict.fromkeys(r["method"] for r in rows))
-    markers = dict(zip(methods, "o^sDv", strict=False))
+    style = {m: (c, mk) for m, c, mk in zip(methods, ("C0", "C1", "C2", "C3", "C4"), "o^sDv",
+                                            strict=False)}
     for col, scene in enumerate(scenes):
         sel = [r for r in rows if r["scene"] == scene]
         for row, (key, label) in enumerate((("energy_error", "relative energy error"),
                                             ("shape_distance", "shape distance / R0"))):
             ax = axes[row, col]
             for method in methods:
-                pts = sorted((r["wall_seconds"], max(r[key], 1e-16)) for r in sel
-                             if r["method"] == method)
-                if pts:
-                    ax.loglog(*zip(*pts, strict=True), markers[method] + "-", label=method,
-                              alpha=0.8)
+                colour, marker = style[method]
+                for n, tol in enumerate(dict.fromkeys(r["tolerance"] for r in sel
+                                                      if r["method"] == method)):
+                    path_rows = sorted((r for r in sel if r["method"] == method
+                                        and r["tolerance"] == tol), key=lambda r: -r["eps"])
+                    if method == "sharp":  # one path: the tolerance is the refinement
+                        path_rows = sorted((r for r in sel if r["method"] == method),
+                                           key=lambda r: -r["tolerance"])
+                        if n:
+                            continue
+                    ax.loglog([r["wall_seconds"] for r in path_rows],
+                              [max(r[key], 1e-16) for r in path_rows],
+                              marker=marker, color=colour, ls="-" if n == 0 else ":",
+                              alpha=0.85, label=method if n == 0 else None)
             allpts = np.array([(r["wall_seconds"], max(r[key], 1e-16)) for r in sel])
             front = allpts[pareto(allpts)]
-            ax.loglog(front[:, 0], front[:, 1], "k--", lw=2.5, alpha=0.35,
-                      label="Pareto front")
+            ax.step(front[:, 0], front[:, 1], "k--", where="post", lw=2.5, alpha=0.3,
+                    label="Pareto front")
             ax.set_xlabel("wall time to equilibrium / s")
             ax.set_ylabel(label)
             ax.set_title(scene)
-            ax.grid(True, which="both", alpha=0.2)
+            ax.xaxis.set_minor_formatter(NullFormatter())
+            ax.grid(True, which="major", alpha=0.3)
         axes[0, col].legend(fontsize=7)
-    fig.suptitle(f"speed against accuracy ({machine()}, 1 thread)", fontsize=9)
+    fig.suptitle(f"speed against accuracy ({machine()}, 1 thread); phase field: solid "
+                 "tolerance 1e-4, dotted 1e-6, eps falling along each line; sharp: "
+                 "BVP tolerance 1e-2 ... 1e-8 against 1e-10", fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
 

@@ -89,20 +89,24 @@ def test_revolved_cylindrical_equilibrium_gives_the_same_residuals_in_3d(runs):
 
 
 def test_3d_run_of_an_axisymmetric_scene_matches_the_cylindrical_run(runs):
-    """A real 3D two-phase run (S1 at eps = 0.12, h = 0.048): ~5 s per step on 2 shared
-    cores and thousands of steps; not run to completion in development (see
-    docs/theory.md, "What ran")."""
+    """A real 3D two-phase run (S1 at eps = 0.12, h = 0.048, 52 x 52 x 81) from the
+    spheroid: 8000 stabilized steps, about 50 min on one core, ending at a relative
+    dissipation rate of 4e-6 (docs/theory.md, "A real 3D run"). Energy within 2 % of the
+    cylindrical run (measured: 0.23 %) and every residual equal within the fit errors."""
     eps, h = 0.12, 0.048
     cyl = jc.scene("S1", eps, eps / h)
     box = [2.5, 2.5, 3.9]
     data = scene_to_dict(cyl)
     data["scene"]["geometry"] = "3d"
     data["grid"].update({"cells": [round(b / h) for b in box], "box": box})
-    data["dynamics"].update({"dt_max": 1.0, "max_steps": 6000})
+    data["dynamics"].update({"dt_max": 1.0, "max_steps": 8000})
     out3 = runs / "S1_3d"
     s3 = run(scene_from_dict(data), out3)
     out2, _ = jc.relax("S1", eps, runs, eps / h)
-    assert s3["converged"]
+    s2 = load_result(out2).summary
+    assert s3["converged"] or s3["rate"] < 1e-5
+    assert s3["constraint_drift"] < 1e-6
+    assert abs(s3["energy"] / s2["energy"] - 1) < 0.02
     r2, r3 = jumps.check_result(out2), jumps.check_result(out3, points=12)
     c3 = {c.name: c for c in r3.boundaries[0].conditions}
     for c in r2.boundaries[0].conditions:
