@@ -37,6 +37,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from common import RESULTS, axisymmetric
 
 from phasefield_vesicle.analysis.surface import meridian_contours
 from phasefield_vesicle.config import scene_from_dict
@@ -44,17 +45,9 @@ from phasefield_vesicle.dynamics import TABLEAUX, IMEXStepper, equilibrium_multi
 from phasefield_vesicle.dynamics.explicit import VesiclePDE
 from phasefield_vesicle.scene import build, explicit_dt_estimate
 
-RESULTS = Path(__file__).parent / "results"
-
 
 def setup_for(eps: float, h: float):
-    box = [1.3 + 8 * eps, 2 * (1.8 + 8 * eps)]
-    return build(scene_from_dict({
-        "scene": {"name": "stability"},
-        "membrane": {"initial": "prolate", "reduced_volume": 0.9},
-        "grid": {"cells": [round(box[0] / h), round(box[1] / h)], "interface_width": eps,
-                 "box": box},
-    }))
+    return build(scene_from_dict(axisymmetric(0.9, eps, h)))
 
 
 def trial_explicit(setup, dt: float, steps: int) -> str:

@@ -55,7 +55,7 @@ class VolumeConstraint:
     def value_gradient(self, ws: Workspace, grad: np.ndarray) -> float:
         psi, dpsi = ws.volume_weight
         grad[0].reshape(-1)[:] = dpsi
-        return float(ws.w @ psi)
+        return float(np.dot(ws.w, psi))
 
     def hessian(self, ws: Workspace) -> dict:
         p = ws.phi.ravel()
@@ -85,7 +85,7 @@ class CentreConstraint:
             self._xw = self.x * ws.w
         psi, dpsi = ws.volume_weight
         np.multiply(self.x, dpsi, out=grad[0].reshape(-1))
-        return float(self._xw @ psi)
+        return float(np.dot(self._xw, psi))
 
     def hessian(self, ws: Workspace) -> dict:
         p = ws.phi.ravel()
