@@ -26,7 +26,6 @@ Timings are single-threaded (NUMBA_NUM_THREADS=1 is set here; BLAS by the packag
 
 from __future__ import annotations
 
-import copy
 import json
 import os
 import sys
@@ -37,7 +36,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import numpy as np
 import scipy.fft
-from common import RESULTS, axisymmetric, machine, time_per_call
+from common import RESULTS, axisymmetric, machine, merged, time_per_call
 from pde import CahnHilliardPDE, ScalarField
 from pde.solvers import ExplicitSolver
 
@@ -53,19 +52,10 @@ CONFIGS = RESULTS.parent.parent / "configs"
 
 
 def config(name: str, **overrides) -> dict:
-    data = scene_to_dict(load_scene(CONFIGS / name))
-    for section, values in overrides.items():
-        data.setdefault(section, {}).update(values)
+    data = merged(scene_to_dict(load_scene(CONFIGS / name)), **overrides)
     data["dynamics"]["tolerance"] = TOL
     data["output"]["progress"] = False
     return data
-
-
-def with_(data: dict, **sections) -> dict:
-    out = copy.deepcopy(data)
-    for section, values in sections.items():
-        out.setdefault(section, {}).update(values)
-    return out
 
 
 def run_series(data: dict) -> tuple[dict, dict]:
@@ -81,7 +71,7 @@ def equilibration_time(data: dict, dt_acc: float, wall: float | None = None
     """Physical time at which the relative dissipation rate first falls below TOL, from
     a time-accurate RK222 run (dt adapted up to dt_acc); (time, reached). A run stopped
     by the wall-clock limit ``wall`` first gives the time it reached: a lower bound."""
-    _, series = run_series(with_(data, dynamics={"scheme": "RK222", "dt_max": dt_acc,
+    _, series = run_series(merged(data, dynamics={"scheme": "RK222", "dt_max": dt_acc,
                                                  "linear": "jacobian", "wall_limit": wall}))
     below = np.flatnonzero(series["rate"] < TOL)
     if len(below):
@@ -119,7 +109,7 @@ def imex_against_explicit(data: dict, dt_acc: float, explicit_seconds: float,
                                        (dt_acc, dt_acc / 2))
     else:
         t_2dt, (t_eq, reached) = None, equilibration_time(data, dt_acc / 2, accurate_wall)
-    expl = with_(data, output={"every": 1000},
+    expl = merged(data, output={"every": 1000},
                  dynamics={"stepper": "explicit", "wall_limit": explicit_seconds})
     expl_summary, series = run_series(expl)
     dt = float(series["dt"][-1])
@@ -131,6 +121,7 @@ def imex_against_explicit(data: dict, dt_acc: float, explicit_seconds: float,
         "interface_width": data["grid"]["interface_width"],
         "imex_seconds": round(imex_wall, 2), "imex_steps": imex["steps"],
         "imex_rejected": imex["rejected_steps"], "imex_energy": imex["energy"],
+        "imex_energy_sharp_surface": imex["energy_sharp"],
         "physical_equilibration_time": t_eq, "lower_bound": not reached,
         "physical_equilibration_time_at_2dt": t_2dt, "dt_accurate": dt_acc / 2,
         "explicit_dt": dt, "explicit_seconds_per_step": per_step,
@@ -149,7 +140,7 @@ def validate_projection() -> dict:
     against the projection the headline uses."""
     data = axisymmetric(0.8, 0.3, 0.15, dynamics={"tolerance": TOL})
     t_eq, _ = equilibration_time(data, 0.1)
-    expl = with_(data, dynamics={"stepper": "explicit"}, output={"every": 1000})
+    expl = merged(data, dynamics={"stepper": "explicit"}, output={"every": 1000})
     summary, series = run_series(expl)
     below = np.flatnonzero(series["rate"] < TOL)
     t_measured = float(series["t"][below[0]]) if len(below) else float("nan")
@@ -165,7 +156,7 @@ def validate_projection() -> dict:
 
 
 class FFTCounter:
-    """Counts (and times) the scipy.fft transforms called while active."""
+    """Counts the scipy.fft transforms called while active."""
 
     names = ("rfftn", "irfftn", "fftn", "ifftn", "dctn", "idctn")
 
@@ -185,7 +176,8 @@ class FFTCounter:
 
 
 def step_timer(data: dict, linear: str, steps: int = 3):
-    """(seconds per accepted IMEX RK111 step, FFT calls per step) from the initial state."""
+    """(seconds per IMEX RK111 step attempt, FFT calls per step, setup) from the initial
+    state at dt = 1e-3 (accepted steps advance the state, rejected ones are timed too)."""
     setup = build(scene_from_dict(data))
     stepper = IMEXStepper(setup.model, TABLEAUX["RK111"], linear)
     x, ev = setup.state, setup.model.evaluate(setup.state)
@@ -250,18 +242,18 @@ def cost_growth(quick: bool) -> list[dict]:
     return rows
 
 
-def sharp_against_phase_field(prolate: dict) -> dict:
+def sharp_against_phase_field(imex: dict) -> dict:
+    """The sharp solver on the prolate v = 0.8 against the IMEX run already timed."""
     t0 = time.perf_counter()
     sol = solve_closed(0.8)
     sharp_wall = time.perf_counter() - t0
-    summary = run(scene_from_dict(prolate))
     return {"reduced_volume": 0.8, "sharp_seconds": sharp_wall, "sharp_energy": sol.energy,
-            "phase_field_seconds": summary["wall_seconds"],
-            "phase_field_energy_diffuse": summary["energy"],
-            "phase_field_energy_sharp_surface": summary["energy_sharp"],
-            "relative_error_sharp_surface": summary["energy_sharp"] / sol.energy - 1,
-            "relative_error_diffuse": summary["energy"] / sol.energy - 1,
-            "ratio": summary["wall_seconds"] / sharp_wall}
+            "phase_field_seconds": imex["imex_seconds"],
+            "phase_field_energy_diffuse": imex["imex_energy"],
+            "phase_field_energy_sharp_surface": imex["imex_energy_sharp_surface"],
+            "relative_error_sharp_surface": imex["imex_energy_sharp_surface"] / sol.energy - 1,
+            "relative_error_diffuse": imex["imex_energy"] / sol.energy - 1,
+            "ratio": imex["imex_seconds"] / sharp_wall}
 
 
 def table(out: dict) -> str:
@@ -326,7 +318,7 @@ def main() -> None:
         print(out["projection_check"], flush=True)
     out["three_d"] = [three_d_floor(n, True) for n in ((32,) if quick else (48, 64))]
     print(out["three_d"], flush=True)
-    out["sharp_vs_phase_field"] = sharp_against_phase_field(prolate)
+    out["sharp_vs_phase_field"] = sharp_against_phase_field(out["imex_vs_explicit"][0])
     print(out["sharp_vs_phase_field"], flush=True)
     out["cost_growth"] = cost_growth(quick)
     print(out["cost_growth"], flush=True)

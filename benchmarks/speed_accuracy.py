@@ -19,7 +19,6 @@ Single-threaded (NUMBA_NUM_THREADS=1).
 
 from __future__ import annotations
 
-import csv
 import os
 import sys
 import time
@@ -31,24 +30,16 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from common import RESULTS, axisymmetric, machine
+from common import RESULTS, axisymmetric, machine, meridian_distance, write_csv
 from skimage.measure import find_contours
 
 from phasefield_vesicle.analysis.surface import meridian_contours
 from phasefield_vesicle.config import scene_from_dict
 from phasefield_vesicle.run import run
 from phasefield_vesicle.scene import build
-from phasefield_vesicle.shapes import MeridianDistance
 from phasefield_vesicle.sharp import solve_closed, solve_two_phase
 
 BUDDING = {"fraction": 0.1, "line_tension": 3.0}
-
-
-def centred(rz: np.ndarray) -> np.ndarray:
-    """The meridian shifted so that its volume centroid (slabs pi r^2 dz) is at z = 0."""
-    r, z = rz[:, 0], rz[:, 1]
-    rm, zm, dz = 0.5 * (r[1:] + r[:-1]), 0.5 * (z[1:] + z[:-1]), np.diff(z)
-    return rz - [0.0, np.sum(rm**2 * zm * dz) / np.sum(rm**2 * dz)]
 
 
 def meridian(setup, state: np.ndarray) -> np.ndarray:
@@ -72,7 +63,7 @@ def meridian(setup, state: np.ndarray) -> np.ndarray:
 
 
 def shape_distance(rz: np.ndarray, ref: np.ndarray) -> float:
-    return float(np.abs(MeridianDistance(centred(ref))(*centred(rz).T)).max())
+    return meridian_distance(rz, ref)[0]
 
 
 def reference(scene: str, tol: float = 1e-10):
@@ -152,12 +143,7 @@ def main() -> None:
                     })
                     print(rows[-1], flush=True)
     name = "speed_accuracy_quick" if quick else "speed_accuracy"
-    RESULTS.mkdir(exist_ok=True)
-    fields = list(dict.fromkeys(k for r in rows for k in r))
-    with open(RESULTS / f"{name}.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=fields)
-        w.writeheader()
-        w.writerows(rows)
+    write_csv(rows, RESULTS / f"{name}.csv")
     chart(rows, RESULTS / f"{name}.png")
 
 

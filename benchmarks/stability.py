@@ -6,8 +6,8 @@ adaptation and no rejection; a trial fails by
 
 * ``blow-up``: NaN or |phi| > 2,
 * ``energy increase``: the energy rises between two steps (by more than 1e-12 relative),
-* ``constraint drift``: area or volume off by more than 1e-6 relative (explicit only:
-  the IMEX steps project exactly),
+* ``constraint drift``: the IMEX step's Newton projection no longer holds area and
+  volume to its tolerance (the explicit trial projects after every step),
 * ``pinch-off``: the phi = 0 surface splits (components != 1).
 
 The largest dt that passes is found by bisection in log dt (factor 1.25). Steppers:
@@ -27,7 +27,6 @@ Writes benchmarks/results/stability.csv, stability_accuracy.csv and stability.pn
 
 from __future__ import annotations
 
-import csv
 import sys
 import time
 from pathlib import Path
@@ -37,12 +36,12 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from common import RESULTS, axisymmetric
+from common import RESULTS, axisymmetric, write_csv
 
 from phasefield_vesicle.analysis.surface import meridian_contours
 from phasefield_vesicle.config import scene_from_dict
-from phasefield_vesicle.dynamics import TABLEAUX, IMEXStepper, equilibrium_multipliers
-from phasefield_vesicle.dynamics.explicit import VesiclePDE
+from phasefield_vesicle.dynamics import TABLEAUX, IMEXStepper
+from phasefield_vesicle.dynamics.explicit import VesiclePDE, as_array, as_field
 from phasefield_vesicle.scene import build, explicit_dt_estimate
 
 
@@ -51,19 +50,19 @@ def setup_for(eps: float, h: float):
 
 
 def trial_explicit(setup, dt: float, steps: int) -> str:
+    """Explicit Euler with the rate and the post-step projection of the py-pde baseline
+    (`VesiclePDE`), stepped here so that every step's energy can be checked."""
     eq = VesiclePDE(setup)
     hook, _ = eq.make_post_step_hook(None)
-    model = setup.model
-    x = setup.state[0].copy()
-    e_old = model.evaluate(x[None]).energy
+    grid, model = setup.grid.pde_grid, setup.model
+    x = setup.state.copy()
+    e_old = model.evaluate(x).energy
     for _ in range(steps):
-        ev = model.evaluate(x[None])
-        mu, _, _ = equilibrium_multipliers(model, ev)
-        x = x - dt * (ev.gradient[0] + np.tensordot(mu, ev.constraint_gradients[:, 0], 1))
+        x = x + dt * as_array(eq.evolution_rate(as_field(grid, x)))
         x, _ = hook(x, 0.0, None)
         if not np.all(np.isfinite(x)) or np.abs(x).max() > 2:
             return "blow-up"
-        e = model.evaluate(x[None]).energy
+        e = model.evaluate(x).energy
         if e > e_old + 1e-12 * abs(e_old):
             return "energy increase"
         e_old = e
@@ -143,13 +142,6 @@ def stability_rows(eps: float, h: float) -> list[dict]:
     return rows
 
 
-def write_csv(rows: list[dict], path: Path) -> None:
-    with open(path, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-
-
 def main() -> None:
     quick = "--quick" in sys.argv
     spacings = [0.06, 0.048, 0.04] if quick else [0.06, 0.048, 0.04, 0.03]
@@ -157,10 +149,10 @@ def main() -> None:
     rows = [r for h in spacings for r in stability_rows(0.12, h)]
     rows += [r for eps in widths if eps != 0.12 for r in stability_rows(eps, 0.04)]
     acc = accuracy(setup_for(0.12, 0.06))
-    RESULTS.mkdir(exist_ok=True)
-    write_csv(rows, RESULTS / "stability.csv")
-    write_csv(acc, RESULTS / "stability_accuracy.csv")
-    chart(rows, acc, RESULTS / "stability.png")
+    name = "stability_quick" if quick else "stability"
+    write_csv(rows, RESULTS / f"{name}.csv")
+    write_csv(acc, RESULTS / f"{name}_accuracy.csv")
+    chart(rows, acc, RESULTS / f"{name}.png")
 
 
 def chart(rows: list[dict], acc: list[dict], path: Path) -> None:

@@ -18,12 +18,12 @@ import math
 from pathlib import Path
 
 import numpy as np
+from common import meridian_distance
 
 from phasefield_vesicle.analysis.surface import meridian_contours
 from phasefield_vesicle.config import scene_from_dict
 from phasefield_vesicle.run import run
 from phasefield_vesicle.scene import build
-from phasefield_vesicle.shapes import MeridianDistance
 from phasefield_vesicle.sharp import solve_two_phase
 
 OUT = Path(__file__).parent / "results" / "two_phase_convergence.csv"
@@ -47,20 +47,10 @@ def phase_field(v, f, sigma, eps):
     return scene, summary, state
 
 
-def centroid(r: np.ndarray, z: np.ndarray) -> float:
-    """z of the volume centroid of a meridian polyline (slabs pi r^2 dz)."""
-    rm, zm, dz = 0.5 * (r[1:] + r[:-1]), 0.5 * (z[1:] + z[:-1]), np.diff(z)
-    return float(np.sum(rm**2 * zm * dz) / np.sum(rm**2 * dz))
-
-
-def meridian_distance(scene, state, sol) -> tuple[float, float]:
-    """Largest and mean distance of the phi = 0 meridian to the sharp one, both
-    centred on their volume centroid (the phase field holds its centre fixed)."""
-    grid = build(scene).grid
-    c = max(meridian_contours(grid, state[0]), key=len)
-    ref = np.stack([sol.r, sol.z - centroid(sol.r, sol.z)], 1)
-    dist = MeridianDistance(ref)(c[:, 0], c[:, 1] - centroid(c[:, 0], c[:, 1]))
-    return float(np.abs(dist).max()), float(np.abs(dist).mean())
+def phase_field_meridian_distance(scene, state, sol) -> tuple[float, float]:
+    """Largest and mean distance of the phi = 0 meridian to the sharp one."""
+    c = max(meridian_contours(build(scene).grid, state[0]), key=len)
+    return meridian_distance(c, np.stack([sol.r, sol.z], 1))
 
 
 def main() -> None:
@@ -69,7 +59,7 @@ def main() -> None:
         sol = solve_two_phase(v, f, sigma)
         for eps in EPSILONS:
             scene, s, state = phase_field(v, f, sigma, eps)
-            dmax, dmean = meridian_distance(scene, state, sol)
+            dmax, dmean = phase_field_meridian_distance(scene, state, sol)
             rows.append({"v": v, "fraction": f, "sigma": sigma, "eps": eps,
                          "energy_sharp_ref": sol.energy, "energy_sharp": s["energy_sharp"],
                          "energy_diffuse": s["energy"],
