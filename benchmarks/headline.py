@@ -175,22 +175,25 @@ class FFTCounter:
             setattr(scipy.fft, name, fn)
 
 
-def step_timer(data: dict, linear: str, steps: int = 3):
-    """(seconds per IMEX RK111 step attempt, FFT calls per step, setup) from the initial
-    state at dt = 1e-3 (accepted steps advance the state, rejected ones are timed too)."""
+def step_timer(data: dict, linear: str, steps: int = 8):
+    """(median seconds per IMEX RK111 step attempt, FFT calls per step, setup) from the
+    initial state at dt = 1e-3, after one warm-up step (accepted steps advance the state,
+    rejected ones are timed too; the median keeps one slow step, e.g. a page-faulting
+    first allocation or the other core's load, from setting the figure)."""
     setup = build(scene_from_dict(data))
     stepper = IMEXStepper(setup.model, TABLEAUX["RK111"], linear)
     x, ev = setup.state, setup.model.evaluate(setup.state)
     dt = 1e-3
     stepper.step(x, ev, dt)  # compile and warm caches
+    times = []
     with FFTCounter() as counter:
-        t0 = time.perf_counter()
         for _ in range(steps):
+            t0 = time.perf_counter()
             res = stepper.step(x, ev, dt)
+            times.append(time.perf_counter() - t0)
             if res.ok:
                 x, ev = res.state, res.evaluation
-        seconds = (time.perf_counter() - t0) / steps
-    return seconds, {k: v / steps for k, v in counter.counts.items() if v}, setup
+    return float(np.median(times)), {k: v / steps for k, v in counter.counts.items() if v}, setup
 
 
 def three_d_floor(n: int, phases: bool) -> dict:

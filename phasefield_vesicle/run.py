@@ -394,7 +394,7 @@ def run_imex(setup: Setup, rec: Recorder, start: dict | None = None) -> tuple[st
         t += dt
         step += 1
         x, ev = res.state, res.evaluation
-        ctrl.accepted(res.newton_iterations, stepper.tableau.stages)
+        ctrl.accepted(res.easy)
         rec.record(step, t, dt, x, ev, ctrl.total_rejections, loop())
     return reason, {"rejected_steps": ctrl.total_rejections, "linear": linear,
                     "scheme": d.scheme}

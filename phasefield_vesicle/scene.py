@@ -92,7 +92,7 @@ def build(scene: Scene) -> Setup:
         )
     else:
         state, model = _two_phase(scene, grid, phi, arc, meridian, rho, z)
-    model.targets, _ = model.constraint_values(state)
+    model.targets = model.constraint_values(state)
     return Setup(scene, grid, model, state, meridian, v0)
 
 

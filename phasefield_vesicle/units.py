@@ -38,6 +38,10 @@ BENDING_CONSTANT = 3.0 / (8.0 * SQRT2)
 #: because int eps q'^2 dd = 2 sqrt(2) / 3.
 AREA_CONSTANT = 3.0 / (2.0 * SQRT2)
 
+#: delta_eps(phi) = DELTA_CONSTANT / eps (1 - phi^2)^2 integrates to 1 across the profile,
+#: because int (1 - q^2)^2 dd = (4 sqrt 2 / 3) eps.
+DELTA_CONSTANT = 3.0 / (4.0 * SQRT2)
+
 #: A_eps - A = AREA_MOMENT eps^2 int K dA + O(eps^4) for the tanh profile
 #: (second moment 1.5 int t^2 sech^4 t dt = (pi^2 - 6) / 6); 4 pi AREA_MOMENT eps^2 for genus 0.
 AREA_MOMENT = (math.pi**2 - 6.0) / 6.0

@@ -20,9 +20,10 @@ class DtController:
     total_rejections: int = 0
     last_reason: str = ""
 
-    def accepted(self, newton_iterations: int = 0, stages: int = 1) -> None:
+    def accepted(self, easy: bool = True) -> None:
+        """After an accepted step; dt grows only if its projection was ``easy``."""
         self.rejections = 0
-        factor = self.grow if newton_iterations <= 4 * stages else 1.0
+        factor = self.grow if easy else 1.0
         self.dt = min(self.dt * factor, self.dt_max)
 
     def rejected(self, reason: str, t: float) -> None:

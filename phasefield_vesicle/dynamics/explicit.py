@@ -58,7 +58,7 @@ class VesiclePDE(PDEBase):
         def project(state_data, t, post_step_data):
             x = state_data.reshape(nf, *w.shape)
             for _ in range(2):
-                values, grads = model.constraint_values(x)
+                values, grads = model.constraint_values_gradients(x)
                 flat = grads.reshape(len(grads), -1)
                 gram = (flat * weights) @ flat.T
                 delta = np.linalg.solve(gram, -(values - model.targets))

@@ -33,6 +33,10 @@ from ..model import Evaluation, Model, kernels
 from .linear import LINEAR_PARTS
 from .tableaux import IMEXTableau
 
+#: the projection stops below this relative constraint error (each step solves for the
+#: absolute targets, so the error never accumulates)
+ROUND_OFF = 1e-14
+
 
 @dataclass
 class StepResult:
@@ -42,6 +46,8 @@ class StepResult:
     multipliers: np.ndarray
     reason: str = ""
     newton_iterations: int = 0
+    #: the projection converged within its budget (the adaptive dt grows only then)
+    easy: bool = True
 
 
 class IMEXStepper:
@@ -63,29 +69,67 @@ class IMEXStepper:
         self.energy_slack = energy_slack
         self.max_newton = max_newton
         self.stage_multipliers = np.zeros((tableau.stages, len(model.constraints)))
-        self._w = model.grid.cell_volumes.ravel()
+        w = model.grid.cell_volumes.ravel()
+        self._w = float(w[0]) if np.all(w == w[0]) else w
+        self._gmask = model.constraint_fields
+        self._dmask = self._gmask if self.linear.field_diagonal else np.ones_like(self._gmask)
+        self._dirs: np.ndarray | None = None
+        self.chord = self.linear.field_diagonal
+        #: iterations per stage of an easy projection: Newton converges quadratically,
+        #: the chord iteration linearly (~1e-3 per iteration)
+        self.easy_iterations = 8 if self.chord else 4
 
-    def _project(self, base: np.ndarray, dirs: np.ndarray, mu: np.ndarray):
-        """Newton on mu so that C(base + mu . dirs) = targets; returns (X, mu, its, error)."""
+    def _jacobian(self, grads: np.ndarray, dirs: np.ndarray) -> np.ndarray:
+        """J_cd = <dC_c/dX, dirs_d>_w, field by field over the nonzero gradient blocks."""
+        n, nf = self._gmask.shape
+        jac = np.zeros((n, n))
+        for f in range(nf):
+            rows = np.flatnonzero(self._gmask[:, f])
+            if rows.size:
+                span = slice(rows[0], rows[-1] + 1)
+                g = grads[span, f].reshape(span.stop - span.start, -1)
+                d = dirs[:, f].reshape(n, -1)
+                if isinstance(self._w, float):  # uniform cells: weight after the product
+                    jac[span] += self._w * (g @ d.T)
+                else:
+                    jac[span] += (g * self._w) @ d.T
+        return jac
+
+    def _project(self, base: np.ndarray, dirs: np.ndarray, scale: float, mu: np.ndarray):
+        """Solve C(base + scale mu . dirs) = targets for mu, in place on ``base``;
+        returns (X, mu, iterations, error).
+
+        Newton's method, J_cd = <dC_c/dX, scale dirs_d>_w. With a transform solve
+        (``chord``) the passes over the grid dominate, so the Jacobian built at the first
+        iterate (base plus the last multipliers, O(dt)-close to the answer) is kept and
+        each further iteration costs one evaluation of the constraint values (a chord
+        iteration, ~1e-3 contraction); it is rebuilt wherever an iteration gains less than
+        10x. With the LU solve the gradients are cheap beside it and every iteration is a
+        Newton step: its count (the adaptive dt's nonlinearity measure) stays small.
+        """
         model = self.model
-        targets = model.targets
-        scale = model.scales
-        x = base + combine(mu, dirs)
-        n = len(self._w)
-        nf = len(base)
-        weighted = (dirs.reshape(len(dirs), nf, n) * self._w).reshape(len(dirs), -1)
-        err = np.inf
+        x, d = base.reshape(len(base), -1), dirs.reshape(*self._gmask.shape, -1)
+        kernels.accumulate(x, scale * mu, d, self._dmask)
+        err = previous = np.inf
         for it in range(self.max_newton + 1):
-            values, grads = model.constraint_values(x)
-            residual = values - targets
-            err = float(np.max(np.abs(residual) / scale))
-            if not np.isfinite(err) or err < 1e-14 or it == self.max_newton:
+            fresh = it == 0 or not self.chord
+            if fresh:
+                values, grads = model.constraint_values_gradients(base)
+            else:
+                values = model.constraint_values(base)
+            residual = values - model.targets
+            err = float(np.max(np.abs(residual) / model.scales))
+            if not np.isfinite(err) or err < ROUND_OFF or it == self.max_newton:
                 break
-            jac = grads.reshape(len(grads), -1) @ weighted.T  # dC_c / dmu_d
+            if fresh:
+                jac = scale * self._jacobian(grads, dirs)
+            elif err > 0.1 * previous:
+                jac = scale * self._jacobian(model.constraint_values_gradients(base)[1], dirs)
+            previous = err
             delta = np.linalg.lstsq(jac, -residual, rcond=1e-12)[0]
             mu = mu + delta
-            x = x + combine(delta, dirs)
-        return x, mu, it, err
+            kernels.accumulate(x, scale * delta, d, self._dmask)
+        return base, mu, it, err
 
     def step(self, x0: np.ndarray, ev0: Evaluation, dt: float) -> StepResult:
         """Advance x0 by dt; ``ok`` False (with the reason) if the step must be rejected."""
@@ -108,8 +152,12 @@ class IMEXStepper:
                 if j > 0 and a != h:
                     rhs += dt * (a - h) * lin.apply(increments[j])
             base = x0 + solve(rhs)
-            dirs = np.stack([-tau * solve(g) for g in cgrads])
-            x, mu, n, err = self._project(base, dirs, self.stage_multipliers[i - 1])
+            if self._dirs is None or self._dirs.shape != cgrads.shape:
+                self._dirs = np.empty_like(cgrads)
+            dirs = self._dirs
+            for g, d, fields in zip(cgrads, dirs, self._gmask, strict=True):
+                solve(g, out=d, fields=fields)
+            x, mu, n, err = self._project(base, dirs, -tau, self.stage_multipliers[i - 1])
             its += n
             if not np.all(np.isfinite(x)):
                 return StepResult(False, x0, None, mu, "the state became NaN or inf", its)
@@ -131,7 +179,7 @@ class IMEXStepper:
             return StepResult(
                 False, x0, None, mu, f"energy rose by {ev.energy - ev0.energy:.3e}", its
             )
-        return StepResult(True, x, ev, mu, "", its)
+        return StepResult(True, x, ev, mu, "", its, its <= self.easy_iterations * tab.stages)
 
 
 def combine(coefficients: np.ndarray, arrays: np.ndarray) -> np.ndarray:

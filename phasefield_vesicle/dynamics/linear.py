@@ -26,6 +26,7 @@ from ..model import Model
 
 class StabilizedLinear:
     name = "stabilized"
+    field_diagonal = True  # a field with zero right-hand side has a zero solution
 
     def __init__(self, model: Model):
         self.model = model
@@ -35,7 +36,7 @@ class StabilizedLinear:
         pass
 
     def solver(self, tau: float):
-        return lambda b: self._solve(b, tau)
+        return lambda b, out=None, fields=None: self._solve(b, tau, out, fields)
 
     def apply(self, x: np.ndarray) -> np.ndarray:
         return self.model.apply_linear(x)
@@ -43,6 +44,7 @@ class StabilizedLinear:
 
 class JacobianLinear:
     name = "jacobian"
+    field_diagonal = False
 
     def __init__(self, model: Model):
         self.model = model
@@ -64,12 +66,20 @@ class JacobianLinear:
             try:
                 self._lu[tau] = spla.splu(matrix, permc_spec=self.ordering)
             except RuntimeError:  # exactly singular: the caller rejects and shrinks dt
-                return lambda b: np.full_like(b, np.nan)
+                return lambda b, out=None, fields=None: _into(out, np.full_like(b, np.nan))
         lu = self._lu[tau]
-        return lambda b: lu.solve(b.reshape(-1)).reshape(b.shape)
+        return lambda b, out=None, fields=None: _into(
+            out, lu.solve(b.reshape(-1)).reshape(b.shape))
 
     def apply(self, x: np.ndarray) -> np.ndarray:
         return (self._jac @ x.reshape(-1)).reshape(x.shape)
+
+
+def _into(out: np.ndarray | None, x: np.ndarray) -> np.ndarray:
+    if out is None:
+        return x
+    out[...] = x
+    return out
 
 
 LINEAR_PARTS = {"stabilized": StabilizedLinear, "jacobian": JacobianLinear}

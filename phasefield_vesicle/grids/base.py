@@ -11,7 +11,9 @@ A backend wraps a py-pde grid and supplies exactly what differs between geometri
   any tau, by a transform that diagonalizes L (so dt can change at no cost);
 * ``laplace_matrix()``: L as a sparse matrix, for the frozen-Jacobian linear part;
 * ``neighbors()``: the stencil as a table (neighbour index, coefficient), from which the
-  weighted operators below are built once for both geometries;
+  weighted operators ``weighted_laplace(c, a)`` = div(c grad a) and
+  ``gradient_square(a)`` = |grad a|^2 are built once for both geometries (the periodic
+  box overrides them with direct stencil loops, 5x faster than the table);
 * ``wall_mask()``: the outermost layer of cells, where the membrane must never be;
 * ``meridian_coordinates()``: (rho, z) of every cell, rho the distance from the z axis,
   for seeding axisymmetric shapes.
@@ -48,6 +50,10 @@ class GridBackend(Protocol):
 
     def neighbors(self) -> tuple[np.ndarray, np.ndarray]: ...
 
+    def weighted_laplace(self, c: np.ndarray, a: np.ndarray) -> np.ndarray: ...
+
+    def gradient_square(self, a: np.ndarray) -> np.ndarray: ...
+
     def wall_mask(self) -> np.ndarray: ...
 
     def make_solver(self, a2: float, a1: float, a0: float) -> Solver: ...
@@ -80,6 +86,24 @@ class StencilGrid:
 
     def integrate(self, a: np.ndarray) -> float:
         return float(np.vdot(self.cell_volumes, a))
+
+    def weighted_laplace(self, c: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """div(c grad a) with face values (c_i + c_j)/2; symmetric in the cell-volume product.
+
+        The discrete weighted Dirichlet energy D_c(a) = -<a, L_c a> has the W-gradient
+        -2 L_c a in a and c'(phi) |grad a|^2 (``gradient_square``) in phi when c = c(phi).
+        """
+        index, coef = self.neighbors()
+        out = np.empty(a.size)
+        _weighted_laplace(index, coef, c.ravel(), a.ravel(), out)
+        return out.reshape(a.shape)
+
+    def gradient_square(self, a: np.ndarray) -> np.ndarray:
+        """|grad a|^2_i = (1/2) sum_j c_ij (a_j - a_i)^2, so that -<a, L a> = <|grad a|^2, 1>."""
+        index, coef = self.neighbors()
+        out = np.empty(a.size)
+        _gradient_square(index, coef, a.ravel(), out)
+        return out.reshape(a.shape)
 
 
 def symbol(eig: np.ndarray, a2: float, a1: float, a0: float) -> np.ndarray:
@@ -142,26 +166,6 @@ def _gradient_square(index, coef, a, out):
             d = a[index[j, i]] - a[i]
             s += coef[j, i] * d * d
         out[i] = 0.5 * s
-
-
-def weighted_laplace(grid: GridBackend, c: np.ndarray, a: np.ndarray) -> np.ndarray:
-    """div(c grad a) with face values (c_i + c_j)/2; symmetric in the cell-volume product.
-
-    The discrete weighted Dirichlet energy D_c(a) = -<a, L_c a> has the W-gradient
-    -2 L_c a in a and c'(phi) |grad a|^2 (``gradient_square``) in phi when c = c(phi).
-    """
-    index, coef = grid.neighbors()
-    out = np.empty(a.size)
-    _weighted_laplace(index, coef, c.ravel(), a.ravel(), out)
-    return out.reshape(a.shape)
-
-
-def gradient_square(grid: GridBackend, a: np.ndarray) -> np.ndarray:
-    """|grad a|^2_i = (1/2) sum_j c_ij (a_j - a_i)^2, so that -<a, L a> = <|grad a|^2, 1>."""
-    index, coef = grid.neighbors()
-    out = np.empty(a.size)
-    _gradient_square(index, coef, a.ravel(), out)
-    return out.reshape(a.shape)
 
 
 def weighted_laplace_derivative(grid: GridBackend, a: np.ndarray, dc: np.ndarray):

@@ -60,9 +60,13 @@ class Term(Protocol):
 
 
 class Constraint(Protocol):
-    """A functional held fixed by a Lagrange multiplier."""
+    """A functional held fixed by a Lagrange multiplier; its gradient vanishes outside
+    ``fields`` (value_gradient writes those fields in full and leaves the rest)."""
 
     name: str
+    fields: tuple[int, ...]
+
+    def value(self, ws: Workspace) -> float: ...
 
     def value_gradient(self, ws: Workspace, grad: np.ndarray) -> float: ...
 
@@ -110,13 +114,27 @@ class Model:
         return np.array([getattr(c, "scale", None) or abs(t)
                          for c, t in zip(self.constraints, self.targets, strict=True)])
 
-    def constraint_values(self, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def constraint_values(self, state: np.ndarray) -> np.ndarray:
+        """Values of the constraints (no gradients: the projection's inner iterations)."""
+        ws = Workspace(self.grid, state)
+        return np.array([c.value(ws) for c in self.constraints])
+
+    def constraint_values_gradients(self, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Values and gradients (shape (n_constraints, *state.shape)) of the constraints."""
         ws = Workspace(self.grid, state)
         return self._constraints(ws)
 
+    @property
+    def constraint_fields(self) -> np.ndarray:
+        """mask[c, f]: whether constraint c's gradient can be nonzero in field f."""
+        mask = np.zeros((len(self.constraints), len(self.fields)), bool)
+        for n, c in enumerate(self.constraints):
+            mask[n, list(c.fields)] = True
+        return mask
+
     def _constraints(self, ws: Workspace) -> tuple[np.ndarray, np.ndarray]:
-        grads = np.zeros((len(self.constraints), *ws.state.shape))
+        grads = np.empty((len(self.constraints), *ws.state.shape))
+        grads[~self.constraint_fields] = 0.0
         values = np.array(
             [c.value_gradient(ws, grads[n]) for n, c in enumerate(self.constraints)]
         )
@@ -155,10 +173,19 @@ class Model:
         return np.stack([s.apply(self.grid, xi) for s, xi in pairs])
 
     def make_solver(self):
-        """solve(b, tau) = (I + tau A)^-1 b, field by field."""
+        """solve(b, tau, out, fields) = (I + tau A)^-1 b, field by field; ``fields`` (a
+        mask) names the fields where b may be nonzero, the others are zero at no cost (most
+        constraint gradients act on phi alone)."""
         solvers = [self.grid.make_solver(s.a2, s.a1, s.a0) for s in self.stabilization]
 
-        def solve(b: np.ndarray, tau: float) -> np.ndarray:
-            return np.stack([sv(bi, tau) for sv, bi in zip(solvers, b, strict=True)])
+        def solve(b: np.ndarray, tau: float, out: np.ndarray | None = None,
+                  fields: np.ndarray | None = None) -> np.ndarray:
+            out = np.empty_like(b) if out is None else out
+            for f, (sv, bi, oi) in enumerate(zip(solvers, b, out, strict=True)):
+                if fields is None or fields[f]:
+                    oi[...] = sv(bi, tau)
+                else:
+                    oi.fill(0.0)
+            return out
 
         return solve

@@ -49,6 +49,9 @@ class BendingTerm:
         self.c = np.array(np.broadcast_to(np.asarray(c, dtype=float), (size,)))
         self._g = np.empty(size)
         self._kg = np.empty(size)
+        self._k1 = np.empty(size)
+        self._c1 = np.empty(size)
+        self._pairs = tuple(np.asarray(p, dtype=float) for p in phases) if phases else None
 
     def _moduli(self, ws: Workspace):
         """k, C and their u-derivatives (zeros for one phase)."""
@@ -61,7 +64,9 @@ class BendingTerm:
         return k1, k2, c1, c2
 
     def contribute(self, ws: Workspace, grad: np.ndarray) -> float:
-        k1, _, c1, _ = self._moduli(ws)
+        if self.phases is not None:
+            kernels.two_phase_moduli(ws.state[1].ravel(), *self._pairs,
+                                     self.k, self.c, self._k1, self._c1)
         phi, lap = ws.phi.ravel(), ws.lap_phi.ravel()
         energy = kernels.bending_density(
             phi, lap, self.k, self.c, ws.w, self.eps, self._g, self._kg
@@ -69,9 +74,8 @@ class BendingTerm:
         lap_kg = ws.grid.laplace(self._kg.reshape(ws.phi.shape)).ravel()
         kernels.bending_gradient(phi, lap_kg, self._kg, self.c, self.eps, grad[0].reshape(-1))
         if self.phases is not None:
-            g, gamma = self._g, SQRT2 * (1 - phi**2) * c1
-            grad[1] += (BENDING_CONSTANT / self.eps * (k1 * g**2 + 2 * self._kg * gamma)).reshape(
-                grad[1].shape
+            kernels.bending_composition_gradient(
+                phi, self._g, self._kg, self._k1, self._c1, self.eps, grad[1].reshape(-1)
             )
         return energy
 

@@ -19,9 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..units import SQRT2
-
-DELTA_CONSTANT = 3.0 / (4.0 * SQRT2)
+from ..units import DELTA_CONSTANT
 
 
 def smoothstep(u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -33,9 +33,13 @@ from .composition import surface_delta
 
 class AreaConstraint:
     name = "area"
+    fields = (0,)
 
     def __init__(self, eps: float):
         self.eps = eps
+
+    def value(self, ws: Workspace) -> float:
+        return kernels.area_value(ws.phi.ravel(), ws.lap_phi.ravel(), ws.w, self.eps)
 
     def value_gradient(self, ws: Workspace, grad: np.ndarray) -> float:
         return kernels.area_value_gradient(
@@ -51,6 +55,10 @@ class AreaConstraint:
 
 class VolumeConstraint:
     name = "volume"
+    fields = (0,)
+
+    def value(self, ws: Workspace) -> float:
+        return float(np.dot(ws.w, ws.volume_weight[0]))
 
     def value_gradient(self, ws: Workspace, grad: np.ndarray) -> float:
         psi, dpsi = ws.volume_weight
@@ -72,6 +80,7 @@ class CentreConstraint:
     At an equilibrium the multiplier (a uniform body force) vanishes: a check.
     """
 
+    fields = (0,)
     #: errors are measured against the volume of the unit sphere (R0^4 units), not 0
     scale = 4.0 * np.pi / 3.0
 
@@ -80,12 +89,14 @@ class CentreConstraint:
         self.name = f"centre_{axis}"
         self._xw: np.ndarray | None = None
 
-    def value_gradient(self, ws: Workspace, grad: np.ndarray) -> float:
+    def value(self, ws: Workspace) -> float:
         if self._xw is None:
             self._xw = self.x * ws.w
-        psi, dpsi = ws.volume_weight
-        np.multiply(self.x, dpsi, out=grad[0].reshape(-1))
-        return float(np.dot(self._xw, psi))
+        return float(np.dot(self._xw, ws.volume_weight[0]))
+
+    def value_gradient(self, ws: Workspace, grad: np.ndarray) -> float:
+        np.multiply(self.x, ws.volume_weight[1], out=grad[0].reshape(-1))
+        return self.value(ws)
 
     def hessian(self, ws: Workspace) -> dict:
         p = ws.phi.ravel()
@@ -101,16 +112,20 @@ class PhaseAreaConstraint:
     """
 
     name = "phase_area"
+    fields = (0, 1)
 
     def __init__(self, eps: float):
         self.eps = eps
 
+    def value(self, ws: Workspace) -> float:
+        return float(np.dot(ws.w, kernels.phase_density(ws.phi.ravel(), ws.state[1].ravel(),
+                                                        self.eps)))
+
     def value_gradient(self, ws: Workspace, grad: np.ndarray) -> float:
-        d, d1, _ = surface_delta(ws.phi, self.eps)
-        half = 0.5 * (1 + ws.state[1])
-        grad[0] = d1 * half
-        grad[1] = 0.5 * d
-        return ws.grid.integrate(d * half)
+        return kernels.phase_area_value_gradient(
+            ws.phi.ravel(), ws.state[1].ravel(), ws.w, self.eps,
+            grad[0].reshape(-1), grad[1].reshape(-1),
+        )
 
     def hessian(self, ws: Workspace) -> dict:
         _, d1, d2 = (x.ravel() for x in surface_delta(ws.phi, self.eps))

@@ -31,15 +31,11 @@ from __future__ import annotations
 import numpy as np
 from scipy import sparse
 
-from ..grids.base import (
-    gradient_square,
-    table_matrix,
-    weighted_laplace,
-    weighted_laplace_derivative,
-)
-from ..units import AREA_CONSTANT
+from ..grids.base import table_matrix, weighted_laplace_derivative
+from ..units import AREA_CONSTANT, DELTA_CONSTANT
+from . import kernels
 from .base import Stabilization, Workspace
-from .composition import DELTA_CONSTANT, surface_delta
+from .composition import surface_delta
 
 
 class LineTerm:
@@ -47,6 +43,7 @@ class LineTerm:
 
     def __init__(self, eps: float, line_tension: float, width: float, extension: float):
         self.eps, self.sigma, self.xi, self.eta = eps, line_tension, width, extension
+        self._c: np.ndarray | None = None
 
     def _weight(self, phi: np.ndarray):
         """c(phi), c'(phi), c''(phi) of the Dirichlet term."""
@@ -57,15 +54,18 @@ class LineTerm:
         return s * d + self.eta * e0, s * d1 + self.eta * e1, s * d2 + self.eta * e2
 
     def contribute(self, ws: Workspace, grad: np.ndarray) -> float:
-        phi, u, grid = ws.phi, ws.state[1], ws.grid
-        c, c1, _ = self._weight(phi)
-        d, d1, _ = surface_delta(phi, self.eps)
-        well = 0.25 * (u**2 - 1) ** 2
-        q2 = gradient_square(grid, u)
-        s = self.sigma * AREA_CONSTANT / self.xi
-        grad[0] += 0.5 * c1 * q2 + s * d1 * well
-        grad[1] += -weighted_laplace(grid, c, u) + s * d * u * (u * u - 1)
-        return grid.integrate(0.5 * c * q2 + s * d * well)
+        phi, u, grid = ws.phi.ravel(), ws.state[1], ws.grid
+        if self._c is None:
+            self._c = np.empty(phi.size)
+        s_xi = self.sigma * AREA_CONSTANT * self.xi
+        kernels.line_weight(phi, self.eps, s_xi, self.eta, self._c)
+        q2 = grid.gradient_square(u).ravel()
+        lap_c_u = grid.weighted_laplace(self._c, u).ravel()
+        return kernels.line_gradient(
+            phi, u.ravel(), q2, lap_c_u, ws.w, self.eps, s_xi,
+            self.sigma * AREA_CONSTANT / self.xi, self.eta,
+            grad[0].reshape(-1), grad[1].reshape(-1),
+        )
 
     def hessian(self, ws: Workspace) -> dict:
         phi, u, grid = ws.phi.ravel(), ws.state[1].ravel(), ws.grid
@@ -73,7 +73,7 @@ class LineTerm:
         d, d1, d2 = surface_delta(phi, self.eps)
         s = self.sigma * AREA_CONSTANT / self.xi
         lap_c = table_matrix(*grid.neighbors(), weight=c)
-        q2 = gradient_square(grid, ws.state[1]).ravel()
+        q2 = grid.gradient_square(ws.state[1]).ravel()
         u_phi = -weighted_laplace_derivative(grid, u, c1) + sparse.diags(s * d1 * (u**3 - u))
         w = grid.cell_volumes.ravel()
         phi_u = sparse.diags(1 / w) @ u_phi.T @ sparse.diags(w)  # adjoint in <., .>_w

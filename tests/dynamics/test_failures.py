@@ -32,7 +32,7 @@ def test_constraint_error_stops_the_run(scene_factory, tmp_path, monkeypatch):
     from phasefield_vesicle.dynamics import imex
 
     monkeypatch.setattr(imex.IMEXStepper, "_project",
-                        lambda self, base, dirs, mu: (base, mu, 0, 1.0))
+                        lambda self, base, dirs, scale, mu: (base, mu, 0, 1.0))
     with pytest.raises(RunFailed, match="constraint error"):
         run(scene_factory(**KW, output={"every": 1, "progress": False}), tmp_path)
     res = load_result(tmp_path)
@@ -50,7 +50,11 @@ def test_nan_is_rejected_then_repeated_nan_stops(scene_factory, tmp_path, monkey
         solve = original(self, tau)
         calls["n"] += 1
         if calls["n"] == 2 or calls["n"] > 12:
-            return lambda b: np.full_like(b, np.nan)
+            def nan_solve(b, out=None, fields=None):
+                out = np.empty_like(b) if out is None else out
+                out.fill(np.nan)
+                return out
+            return nan_solve
         return solve
 
     monkeypatch.setattr(linear_module.JacobianLinear, "solver", flaky)

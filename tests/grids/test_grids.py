@@ -39,6 +39,23 @@ def test_sparse_matrix_equals_kernel(grid):
                                atol=1e-10 * np.abs(lap).max())
 
 
+def test_weighted_operators_match_the_table_form(grid):
+    """The periodic box's direct stencil loops equal the shared neighbour-table forms;
+    with c = 1 the weighted Laplacian is L, and -<a, L a> = <|grad a|^2, 1>."""
+    from phasefield_vesicle.grids.base import StencilGrid
+
+    rng = np.random.default_rng(4)
+    a, c = rng.standard_normal(grid.shape), rng.uniform(0.5, 2.0, grid.shape)
+    for name in ("weighted_laplace", "gradient_square"):
+        args = (c, a) if name == "weighted_laplace" else (a,)
+        got, ref = getattr(grid, name)(*args), getattr(StencilGrid, name)(grid, *args)
+        np.testing.assert_allclose(got, ref, atol=1e-12 * np.abs(ref).max())
+    np.testing.assert_allclose(grid.weighted_laplace(np.ones(grid.shape), a), grid.laplace(a),
+                               atol=1e-12 * np.abs(grid.laplace(a)).max())
+    dirichlet = -grid.integrate(a * grid.laplace(a))
+    assert abs(grid.integrate(grid.gradient_square(a)) - dirichlet) < 1e-12 * dirichlet
+
+
 @pytest.mark.parametrize("tau", [1e-3, 0.7, 1e4])
 def test_solver_inverts_the_stabilized_operator(grid, tau):
     a2, a1, a0 = 0.3, 2.0, 5.0
