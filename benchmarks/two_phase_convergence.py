@@ -1,9 +1,11 @@
 """Two-phase phase-field equilibria converging to the sharp solver as eps -> 0.
 
-For three (v, fraction, sigma) points, one of them near budding, the phase field is
+For four (v, fraction, sigma, kG_A) points (kG_B = 0), one of them near budding and one
+with a Gaussian modulus difference, the phase field is
 relaxed at eps = 0.1, 0.08, 0.06 (xi = 1.25 eps, h = eps / 2.5: all refined together)
 and compared with `sharp.solve_two_phase`: the energy of the phi = 0 surface (bending
-with k(u), C(u) + sigma x boundary length), the diffuse energy, the boundary radius, and
+with k(u), C(u) + sigma x boundary length + the Gaussian term), the diffuse energy, the
+boundary radius, the Gaussian energy (kG_A != 0), and
 the distance between the phi = 0 meridian and the sharp one (largest and mean of the
 signed distance of the contour points to the sharp meridian). Orders are fitted between
 successive eps. Writes benchmarks/results/two_phase_convergence.csv and prints markdown.
@@ -27,17 +29,19 @@ from phasefield_vesicle.scene import build
 from phasefield_vesicle.sharp import solve_two_phase
 
 OUT = Path(__file__).parent / "results" / "two_phase_convergence.csv"
-POINTS = [(0.95, 0.2, 1.0), (0.9, 0.3, 2.0), (0.9, 0.1, 3.0)]
+POINTS = [(0.95, 0.2, 1.0, 0.0), (0.9, 0.3, 2.0, 0.0), (0.9, 0.1, 3.0, 0.0),
+          (0.9, 0.3, 2.0, -0.5)]
 EPSILONS = (0.1, 0.08, 0.06)
 
 
-def phase_field(v, f, sigma, eps):
+def phase_field(v, f, sigma, eps, kg=0.0):
     h = eps / 2.5
     box = [1.3 + 8 * eps, 2 * (2.0 + 8 * eps)]
     scene = scene_from_dict({
-        "scene": {"name": f"conv-{v}-{f}-{sigma}-{eps}"},
+        "scene": {"name": f"conv-{v}-{f}-{sigma}-{kg}-{eps}"},
         "membrane": {"initial": "prolate", "reduced_volume": v},
-        "phases": {"fraction": f, "line_tension": sigma, "interface_width": 1.25 * eps},
+        "phases": {"fraction": f, "line_tension": sigma, "interface_width": 1.25 * eps,
+                   "gaussian_modulus": [kg, 0.0]},
         "grid": {"cells": [round(box[0] / h), round(box[1] / h)], "interface_width": eps,
                  "box": box},
         "dynamics": {"tolerance": 1e-10, "max_steps": 400},
@@ -55,17 +59,19 @@ def phase_field_meridian_distance(scene, state, sol) -> tuple[float, float]:
 
 def main() -> None:
     rows = []
-    for v, f, sigma in POINTS:
-        sol = solve_two_phase(v, f, sigma)
+    for v, f, sigma, kg in POINTS:
+        sol = solve_two_phase(v, f, sigma, gaussian_modulus=(kg, 0.0))
         for eps in EPSILONS:
-            scene, s, state = phase_field(v, f, sigma, eps)
+            scene, s, state = phase_field(v, f, sigma, eps, kg)
             dmax, dmean = phase_field_meridian_distance(scene, state, sol)
-            rows.append({"v": v, "fraction": f, "sigma": sigma, "eps": eps,
+            rows.append({"v": v, "fraction": f, "sigma": sigma, "kG_A": kg, "eps": eps,
                          "energy_sharp_ref": sol.energy, "energy_sharp": s["energy_sharp"],
                          "energy_diffuse": s["energy"],
                          "boundary_radius_ref": sol.boundary_radius,
                          "boundary_radius": s["boundary_radius"],
                          "distance_max": dmax, "distance_mean": dmean,
+                         "energy_gaussian_ref": sol.parts["gaussian"],
+                         "energy_gaussian": s.get("energy_gaussian_sharp", 0.0),
                          "steps": s["steps"], "wall_seconds": s["wall_seconds"]})
             print(rows[-1], flush=True)
     OUT.parent.mkdir(exist_ok=True)
@@ -73,7 +79,8 @@ def main() -> None:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-    print("| v, f, sigma | eps | energy error | order | r_b error | order | max dist | order |")
+    print("| v, f, sigma, kG_A | eps | energy error | order | r_b error | order "
+          "| max dist | order |")
     print("|---|---|---|---|---|---|---|---|")
     for i, r in enumerate(rows):
         e = abs(r["energy_sharp"] / r["energy_sharp_ref"] - 1)
@@ -88,8 +95,20 @@ def main() -> None:
             cells[1] = f"{math.log(pe / e) / ratio:.2f}"
             cells[3] = f"{math.log(pb / b) / ratio:.2f}"
             cells[5] = f"{math.log(p['distance_max'] / d) / ratio:.2f}"
-        head = f"| {r['v']}, {r['fraction']}, {r['sigma']} | {r['eps']} | "
+        head = f"| {r['v']}, {r['fraction']}, {r['sigma']}, {r['kG_A']} | {r['eps']} | "
         print(head + " | ".join(cells) + " |")
+    print("\n| v, f, sigma, kG_A | eps | Gaussian energy | sharp | error | order |")
+    print("|---|---|---|---|---|---|")
+    gauss = [r for r in rows if r["kG_A"]]
+    for i, r in enumerate(gauss):
+        e = abs(r["energy_gaussian"] / r["energy_gaussian_ref"] - 1)
+        order = ""
+        if i and gauss[i - 1]["kG_A"] == r["kG_A"]:
+            p = gauss[i - 1]
+            pe = abs(p["energy_gaussian"] / p["energy_gaussian_ref"] - 1)
+            order = f"{math.log(pe / e) / math.log(p['eps'] / r['eps']):.2f}"
+        print(f"| {r['v']}, {r['fraction']}, {r['sigma']}, {r['kG_A']} | {r['eps']} | "
+              f"{r['energy_gaussian']:.4f} | {r['energy_gaussian_ref']:.4f} | {e:.2e} | {order} |")
 
 
 if __name__ == "__main__":

@@ -147,8 +147,9 @@ class PhasesSection:
         (0.0, 0.0), doc="[C_A, C_B]", unit="1/R0", low=-20.0, high=20.0, length=(2,)
     )
     gaussian_modulus: tuple[float, ...] = key(
-        (0.0, 0.0), doc="[kG_A, kG_B] of kG K; only the difference matters (sharp model "
-        "only so far: the phase field needs kG_A = kG_B)", unit="k", low=-100.0, high=100.0,
+        (0.0, 0.0), doc="[kG_A, kG_B] of kG K; at fixed topology only the difference "
+        "matters, through the domain boundaries (phase field: axisymmetric grid only; "
+        "3D needs kG_A = kG_B)", unit="k", low=-100.0, high=100.0,
         length=(2,),
     )
     initial: str = key("cap", doc="'cap': one domain of phase A around the top pole; "
@@ -585,11 +586,22 @@ def _check_consistency(scene: Scene) -> None:
                            "membrane.spontaneous_curvature_profile")
     p = scene.phases
     if p is not None:
-        if p.gaussian_modulus[0] != p.gaussian_modulus[1] and scene.scene.model != "sharp":
-            raise ConfigError(
-                src, "phases.gaussian_modulus", "kG_A != kG_B is not yet supported by the "
-                "phase-field model (use model = 'sharp'); allowed: equal values"
-            )
+        kg, k = p.gaussian_modulus, p.bending_modulus
+        if kg[0] != kg[1] and scene.scene.model != "sharp":
+            if scene.scene.geometry != "axisymmetric":
+                raise ConfigError(
+                    src, "phases.gaussian_modulus", "kG_A != kG_B needs the axisymmetric "
+                    "grid (the diffuse Gaussian term is axisymmetric only); allowed in 3D: "
+                    "equal values"
+                )
+            low = int(kg[0] > kg[1])  # the phase with the lower kG
+            if abs(kg[0] - kg[1]) >= k[low]:
+                raise ConfigError(
+                    src, "phases.gaussian_modulus", f"|kG_A - kG_B| = {abs(kg[0] - kg[1]):g} "
+                    f"must be below the bending modulus {k[low]:g} of the phase with the lower "
+                    "kG: the phase field does not hold the topology, and a bending energy "
+                    "k H^2 + kG K is bounded below only for -k <= kG <= 0"
+                )
     if m.initial == "sphere":
         if m.reduced_volume not in (None, 1.0):
             raise ConfigError(

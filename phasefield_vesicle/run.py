@@ -250,7 +250,8 @@ def sharp_summary(setup: Setup, state: np.ndarray) -> dict:
     else:
         m, out = measure_phases(grid, state, scene.phases, scene.grid.interface_width)
         out["energy_bending_sharp"] = m.bending_energy
-        out["energy_sharp"] = m.bending_energy + out["energy_line_sharp"]
+        out["energy_sharp"] = (m.bending_energy + out["energy_line_sharp"]
+                               + out.get("energy_gaussian_sharp", 0.0))
     return {
         **out,
         "area": m.area,

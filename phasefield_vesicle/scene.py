@@ -11,6 +11,7 @@ from .errors import ConfigError
 from .grids import GridBackend, make_grid
 from .model import AreaConstraint, BendingTerm, Model, VolumeConstraint
 from .model.constraints import CentreConstraint, PhaseAreaConstraint
+from .model.gaussian import GaussianTerm
 from .model.line import LineTerm
 from .shapes import MeridianDistance, cap_arclength, initial_meridian
 from .units import BENDING_CONSTANT, SQRT2
@@ -164,10 +165,13 @@ def _two_phase(scene, grid, phi, arc, meridian, rho, z):
     stab_u = line.stabilization()
     d_c = abs(moduli[1][0] - moduli[1][1])
     stab_u.a0 += 2.25 * BENDING_CONSTANT / eps * max(moduli[0]) * d_c**2
+    terms = [bending, line]
+    if p.gaussian_modulus[0] != p.gaussian_modulus[1]:  # equal moduli: a constant, left out
+        terms.append(GaussianTerm(grid, eps, tuple(p.gaussian_modulus)))
     model = Model(
         grid=grid,
         fields=("phi", "u"),
-        terms=[bending, line],
+        terms=terms,
         constraints=[AreaConstraint(eps), VolumeConstraint(), PhaseAreaConstraint(eps),
                      *centre_constraints(grid)],
         stabilization=[bending.stabilization(), stab_u],

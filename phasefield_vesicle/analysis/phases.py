@@ -1,12 +1,13 @@
 """Two-phase measures of a phase-field state on its sharp surface phi = 0: where the
 domain boundaries u = 0 lie, their length, the area fraction of phase A, and the sharp
-energy (bending with k(u), C(u) sampled on the surface, plus sigma x boundary length)."""
+energy (bending with k(u), C(u) sampled on the surface, plus sigma x boundary length,
+plus the Gaussian term where kG differs between the phases)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from ..model.composition import interpolate
+from ..model.composition import interpolate, smoothstep
 from .interpolate import sample_on_surface
 from .surface import SurfaceMeasures, measure_3d, measure_axisymmetric
 
@@ -34,6 +35,16 @@ def isoline_length(vertices: np.ndarray, faces: np.ndarray, values: np.ndarray) 
     return total
 
 
+def gaussian_energy(m: SurfaceMeasures, us: np.ndarray, moduli: tuple[float, float]) -> float:
+    """int kG(u) K dA along a measured meridian with samples ``us`` of u, by the
+    integration by parts of model/gaussian.py: 4 pi kG_B + (kG_A - kG_B) 2 pi [h(0) + h(L)
+    + int n_z dh/ds ds], n_z = -cos psi (psi = pi at the top pole, where s starts)."""
+    h = smoothstep(us)[0]
+    boundary = float(np.trapezoid(-np.cos(m.psi) * np.gradient(h, m.s), m.s))
+    return float(4 * np.pi * moduli[1]
+                 + 2 * np.pi * (moduli[0] - moduli[1]) * (h[0] + h[-1] + boundary))
+
+
 def measure_phases(grid, state: np.ndarray, phases, eps: float) -> tuple[SurfaceMeasures, dict]:
     """Surface measures with k(u), C(u), and the domain figures of a (phi, u) state."""
     u = state[1]
@@ -49,6 +60,8 @@ def measure_phases(grid, state: np.ndarray, phases, eps: float) -> tuple[Surface
         length = float(2 * np.pi * radii.sum())
         extra = {"boundary_radius": float(radii[0]) if len(radii) else None,
                  "boundary_radii": radii.tolist()}
+        if phases.gaussian_modulus[0] != phases.gaussian_modulus[1]:
+            extra["energy_gaussian_sharp"] = gaussian_energy(m, us, tuple(phases.gaussian_modulus))
     else:
         m = measure_3d(grid, state[0], bending_modulus=k, spontaneous_curvature=c)
         uv = sample_on_surface(grid, u, m.vertices)
