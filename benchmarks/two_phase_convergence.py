@@ -1,7 +1,8 @@
 """Two-phase phase-field equilibria converging to the sharp solver as eps -> 0.
 
-For four (v, fraction, sigma, kG_A) points (kG_B = 0), one of them near budding and one
-with a Gaussian modulus difference, the phase field is
+For five (v, fraction, sigma, kG_A, C_A) points (kG_B = C_B = 0), one of them near
+budding, one with a Gaussian modulus difference and the coat of
+configs/coat_endocytosis.toml (C_A = 3), the phase field is
 relaxed at eps = 0.1, 0.08, 0.06 (xi = 1.25 eps, h = eps / 2.5: all refined together)
 and compared with `sharp.solve_two_phase`: the energy of the phi = 0 surface (bending
 with k(u), C(u) + sigma x boundary length + the Gaussian term), the diffuse energy, the
@@ -10,11 +11,14 @@ the distance between the phi = 0 meridian and the sharp one (largest and mean of
 signed distance of the contour points to the sharp meridian). Orders are fitted between
 successive eps. Writes benchmarks/results/two_phase_convergence.csv and prints markdown.
 
-    python benchmarks/two_phase_convergence.py
+    python benchmarks/two_phase_convergence.py [--only 4]
+
+``--only`` reruns the points of those indices and keeps the other rows of the CSV.
 """
 
 from __future__ import annotations
 
+import argparse
 import csv
 import math
 from pathlib import Path
@@ -29,19 +33,20 @@ from phasefield_vesicle.scene import build
 from phasefield_vesicle.sharp import solve_two_phase
 
 OUT = Path(__file__).parent / "results" / "two_phase_convergence.csv"
-POINTS = [(0.95, 0.2, 1.0, 0.0), (0.9, 0.3, 2.0, 0.0), (0.9, 0.1, 3.0, 0.0),
-          (0.9, 0.3, 2.0, -0.5)]
+POINTS = [(0.95, 0.2, 1.0, 0.0, 0.0), (0.9, 0.3, 2.0, 0.0, 0.0), (0.9, 0.1, 3.0, 0.0, 0.0),
+          (0.9, 0.3, 2.0, -0.5, 0.0), (0.95, 0.05, 0.5, 0.0, 3.0)]
+KEYS = ("v", "fraction", "sigma", "kG_A", "C_A")
 EPSILONS = (0.1, 0.08, 0.06)
 
 
-def phase_field(v, f, sigma, eps, kg=0.0):
+def phase_field(v, f, sigma, eps, kg=0.0, c=0.0):
     h = eps / 2.5
     box = [1.3 + 8 * eps, 2 * (2.0 + 8 * eps)]
     scene = scene_from_dict({
-        "scene": {"name": f"conv-{v}-{f}-{sigma}-{kg}-{eps}"},
+        "scene": {"name": f"conv-{v}-{f}-{sigma}-{kg}-{c}-{eps}"},
         "membrane": {"initial": "prolate", "reduced_volume": v},
         "phases": {"fraction": f, "line_tension": sigma, "interface_width": 1.25 * eps,
-                   "gaussian_modulus": [kg, 0.0]},
+                   "gaussian_modulus": [kg, 0.0], "spontaneous_curvature": [c, 0.0]},
         "grid": {"cells": [round(box[0] / h), round(box[1] / h)], "interface_width": eps,
                  "box": box},
         "dynamics": {"tolerance": 1e-10, "max_steps": 400},
@@ -57,29 +62,53 @@ def phase_field_meridian_distance(scene, state, sol) -> tuple[float, float]:
     return meridian_distance(c, np.stack([sol.r, sol.z], 1))
 
 
-def main() -> None:
+def measure(point) -> list[dict]:
+    v, f, sigma, kg, c = point
+    sol = solve_two_phase(v, f, sigma, spontaneous_curvature=(c, 0.0),
+                          gaussian_modulus=(kg, 0.0))
     rows = []
-    for v, f, sigma, kg in POINTS:
-        sol = solve_two_phase(v, f, sigma, gaussian_modulus=(kg, 0.0))
-        for eps in EPSILONS:
-            scene, s, state = phase_field(v, f, sigma, eps, kg)
-            dmax, dmean = phase_field_meridian_distance(scene, state, sol)
-            rows.append({"v": v, "fraction": f, "sigma": sigma, "kG_A": kg, "eps": eps,
-                         "energy_sharp_ref": sol.energy, "energy_sharp": s["energy_sharp"],
-                         "energy_diffuse": s["energy"],
-                         "boundary_radius_ref": sol.boundary_radius,
-                         "boundary_radius": s["boundary_radius"],
-                         "distance_max": dmax, "distance_mean": dmean,
-                         "energy_gaussian_ref": sol.parts["gaussian"],
-                         "energy_gaussian": s.get("energy_gaussian_sharp", 0.0),
-                         "steps": s["steps"], "wall_seconds": s["wall_seconds"]})
-            print(rows[-1], flush=True)
+    for eps in EPSILONS:
+        scene, s, state = phase_field(v, f, sigma, eps, kg, c)
+        dmax, dmean = phase_field_meridian_distance(scene, state, sol)
+        rows.append({**dict(zip(KEYS, point, strict=True)), "eps": eps,
+                     "energy_sharp_ref": sol.energy, "energy_sharp": s["energy_sharp"],
+                     "energy_diffuse": s["energy"],
+                     "boundary_radius_ref": sol.boundary_radius,
+                     "boundary_radius": s["boundary_radius"],
+                     "distance_max": dmax, "distance_mean": dmean,
+                     "energy_gaussian_ref": sol.parts["gaussian"],
+                     "energy_gaussian": s.get("energy_gaussian_sharp", 0.0),
+                     "steps": s["steps"], "wall_seconds": s["wall_seconds"]})
+        print(rows[-1], flush=True)
+    return rows
+
+
+def stored_rows() -> list[dict]:
+    """Rows of the existing CSV, numbers as floats (points without C_A get C_A = 0)."""
+    if not OUT.exists():
+        return []
+    with open(OUT, newline="") as fh:
+        return [{"C_A": 0.0, **{k: float(x) for k, x in r.items()}} for r in csv.DictReader(fh)]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--only", type=int, nargs="+", help="indices into POINTS to rerun")
+    args = parser.parse_args()
+    chosen = range(len(POINTS)) if args.only is None else args.only
+    old = stored_rows()
+    rows = []
+    for n, point in enumerate(POINTS):
+        if n in chosen:
+            rows += measure(point)
+        else:
+            rows += [r for r in old if tuple(r[k] for k in KEYS) == point]
     OUT.parent.mkdir(exist_ok=True)
     with open(OUT, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-    print("| v, f, sigma, kG_A | eps | energy error | order | r_b error | order "
+    print("| v, f, sigma, kG_A, C_A | eps | energy error | order | r_b error | order "
           "| max dist | order |")
     print("|---|---|---|---|---|---|---|---|")
     for i, r in enumerate(rows):
@@ -95,7 +124,7 @@ def main() -> None:
             cells[1] = f"{math.log(pe / e) / ratio:.2f}"
             cells[3] = f"{math.log(pb / b) / ratio:.2f}"
             cells[5] = f"{math.log(p['distance_max'] / d) / ratio:.2f}"
-        head = f"| {r['v']}, {r['fraction']}, {r['sigma']}, {r['kG_A']} | {r['eps']} | "
+        head = "| " + ", ".join(f"{r[k]:g}" for k in KEYS) + f" | {r['eps']:g} | "
         print(head + " | ".join(cells) + " |")
     print("\n| v, f, sigma, kG_A | eps | Gaussian energy | sharp | error | order |")
     print("|---|---|---|---|---|---|")
