@@ -38,7 +38,7 @@ import numpy as np
 import scipy.fft
 from common import RESULTS, axisymmetric, machine, merged, time_per_call
 from pde import CahnHilliardPDE, ScalarField
-from pde.solvers import ExplicitSolver
+from pde.solvers import EulerSolver
 
 from phasefield_vesicle.config import load_scene, scene_from_dict, scene_to_dict
 from phasefield_vesicle.dynamics import TABLEAUX, IMEXStepper
@@ -88,7 +88,7 @@ def bare_explicit_step(data: dict, steps: int = 5000) -> float:
     grid = build(scene_from_dict(data)).grid.pde_grid
     eq, dt = CahnHilliardPDE(), 1e-9
     state = ScalarField.random_uniform(grid, -0.1, 0.1, rng=np.random.default_rng(0))
-    stepper = ExplicitSolver(eq, backend="numba").make_stepper(state, dt)
+    stepper = EulerSolver(eq, backend="numba").make_stepper(state, dt)
     stepper(state, 0.0, 10 * dt)  # compiled once, here
     t0 = time.perf_counter()
     stepper(state, 0.0, steps * dt)

@@ -148,8 +148,10 @@ class PhasesSection:
     )
     gaussian_modulus: tuple[float, ...] = key(
         (0.0, 0.0), doc="[kG_A, kG_B] of kG K; at fixed topology only the difference "
-        "matters, through the domain boundaries (phase field: axisymmetric grid only; "
-        "3D needs kG_A = kG_B)", unit="k", low=-100.0, high=100.0,
+        "matters, through the domain boundaries (phase field: axisymmetric grid only, "
+        "the size of kG_A - kG_B below k of the phase with the lower kG; 3D needs "
+        "kG_A = kG_B)",
+        unit="k", low=-100.0, high=100.0,
         length=(2,),
     )
     initial: str = key("cap", doc="'cap': one domain of phase A around the top pole; "

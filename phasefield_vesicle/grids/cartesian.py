@@ -15,8 +15,10 @@ from pde import CartesianGrid
 
 from .base import Solver, StencilGrid, symbol
 
-# The kernels walk rows along z (contiguous, no index arithmetic in the inner loop: 3x
-# faster than wrapping every index) and treat the two wrapped ends of each row apart.
+# The kernels walk rows along z and pick the x and y neighbours' rows once per row, not
+# per cell (3x faster than wrapping every index; the Laplacian, called most, also treats
+# the two wrapped ends of each row apart). The loop skeleton repeats on purpose: numba
+# compiles each kernel into one tight loop.
 
 
 @nb.njit(cache=True)

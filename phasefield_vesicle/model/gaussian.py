@@ -12,43 +12,43 @@ K dA = 2 pi sin(theta) theta' ds, and integration by parts gives
 A cap of phase A at a pole, boundary at theta_b, gives 2 pi (1 - cos theta_b); with the
 constant 4 pi kG_B this is the sharp solver's 2 pi kG_A (1 - cos theta_b) + 2 pi kG_B
 (1 + cos theta_b) (sharp/twophase.py), and 4 pi (kG_B + (kG_A - kG_B) f) for a cap of
-area fraction f on a sphere. The diffuse form spreads the line integral over the
-membrane with the coarea weight (3/4)(1 - phi^2)|grad phi|, which integrates to exactly
-1 across any monotone profile (int (3/4)(1 - phi^2) dphi over [-1, 1]) and equals
+area fraction f on a sphere. The diffuse form averages this over the level sets
+phi = c with the coarea weight (3/4)(1 - phi^2)|grad phi|, which integrates to exactly 1
+across any monotone profile (int (3/4)(1 - c^2) dc over [-1, 1]) and equals
 delta_eps(phi) on the tanh one; with n = -grad phi / |grad phi|:
 
 .. math::
-    E_G = 4\pi k_{G,B} + \Delta k_G \Big\{2\pi (h_\mathrm{top} + h_\mathrm{bottom})
-        + 2\pi \iint \frac{3}{4}(1 - \phi^2)\,
+    E_G = 4\pi k_{G,\mathrm{ref}} + \Delta k_G \Big\{
+          2\pi \int_\mathrm{axis} \tfrac34 (1 - \phi^2)\,|\partial_z\phi|\, h\, dz
+        + 2\pi \iint \tfrac34 (1 - \phi^2)\,
           \frac{\phi_z\,(\phi_z\,\partial_r h - \phi_r\,\partial_z h)}{|\nabla\phi|}
           \,dr\,dz\Big\}.
 
-By the coarea formula this is the average over the level sets phi = c, weight
-(3/4)(1 - c^2), of the sharp line integral on each; parallel curves of the meridian
-share its normals and ds_d d/ds_d = ds d/ds, so for u constant along the normals every
-level set gives the same value: the form is exact for any profile of phi, not only in
-the limit, and bounded by the variation of h along the level sets. Two simpler weights
-failed: delta_eps(phi) / |grad phi|^2 is singular where phi flattens in the bulk, and
-c_A eps |grad phi|^2 (a polynomial form, exact on the tanh profile) pays 1 / alpha for a
-profile compressed by alpha, so a closing neck steepened phi and ran the energy to
--150 k. The pole phases h_top and h_bottom are a topological constant (a domain can leave
-a pole of an axisymmetric surface only through a change of topology), fixed from the
-initial state. h is taken at u clipped to [-1, 1] (C^1: h'(+-1) = 0): the cubic h grows
-without bound outside, and the Gaussian term, unlike the line term's double well, then
-gained energy by driving u there (u = 4.3 at the axis in a first run).
+The axis integral (over the cells next to the axis) is the pole term h(0) + h(L) of
+every level set, so it sees which phase sits at each pole. Parallel curves of the
+meridian share its normals and ds_d d/ds_d = ds d/ds, so for u constant along the
+normals every level set gives the same value: the form is exact for any profile of phi,
+not only in the limit, and bounded by the variation of h along the level sets. The
+reference is the phase with the larger kG (Delta kG = kG_other - kG_ref <= 0, h the
+other phase's indicator, h(-u) = 1 - h(u)), and h is taken at u clipped to [-1, 1]
+(C^1, h'(+-1) = 0: the cubic h is unbounded outside). Simpler variants ran away in
+budding runs; they and the bound on |Delta kG| the config enforces are in
+docs/two-phase.md.
 
 Energy and gradients use fourth-order central differences D_r, D_z
-(grids/cylindrical.py); with (a, b) = (D_r phi, D_z phi), (p, q) = (D_r h, D_z h),
+(grids/cylindrical.py). With (a, b) = (D_r phi, D_z phi), (p, q) = (D_r h, D_z h),
 F = b^2 p - a b q, s = (a^2 + b^2 + r^2)^(1/2) (r = 1e-3 / eps, against
-|grad phi| ~ 1 / (sqrt2 eps) on the membrane), G = (3/4)(1 - phi^2) and
-c = Delta kG 2 pi dr dz, the energy is c sum G F / s and
+|grad phi| ~ 1 / (sqrt2 eps) on the membrane), G = (3/4)(1 - phi^2), m = 1 / dr on the
+cells next to the axis and 0 elsewhere, and c = Delta kG 2 pi dr dz, the energy is
+c sum G Phi, Phi = F / s + m s h, and
 
 .. math::
-    \partial_\phi E = c\,[G' F/s + D_r^T(G\,\Phi_a) + D_z^T(G\,\Phi_b)],\qquad
-    \partial_u E = c\, h'(u)\,[D_r^T(G b^2/s) - D_z^T(G a b/s)],
+    \partial_\phi E = c\,[G' \Phi + D_r^T(G\,\Phi_a) + D_z^T(G\,\Phi_b)],\qquad
+    \partial_u E = c\, h'(u)\,[D_r^T(G\,\Phi_p) + D_z^T(G\,\Phi_q) + G\,\Phi_h],
 
-Phi_a = -b q / s - F a / s^3, Phi_b = (2 b p - a q) / s - F b / s^3, divided by the
-cell volumes for the W-gradient; the Hessian is exact too (``hessian``).
+with the slot derivatives Phi_a = -b q / s - F a / s^3 + m h a / s, Phi_b =
+(2 b p - a q) / s - F b / s^3 + m h b / s, Phi_p = b^2 / s, Phi_q = -a b / s,
+Phi_h = m s; divided by the cell volumes for the W-gradient. The Hessian is exact too.
 """
 
 from __future__ import annotations
