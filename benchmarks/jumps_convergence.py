@@ -47,6 +47,9 @@ SCENES = {
     "S3": {"v": 0.95, "phases": {"fraction": 0.2, "line_tension": 1.5,
                                  "bending_modulus": [1.5, 1.0],
                                  "spontaneous_curvature": [0.5, 0.0]}},
+    # S4: S1 with kG_A - kG_B = -0.5: H jumps through the Gaussian modulus (eq. 53)
+    "S4": {"v": 0.9, "phases": {"fraction": 0.3, "line_tension": 2.0,
+                                "gaussian_modulus": [-0.5, 0.0]}},
 }
 LEVELS = (0.08, 0.06, 0.045, 0.034)
 EPS_PER_H = 2.7
@@ -257,8 +260,8 @@ def plot(rows, scenes, path) -> None:
     axes[0, 0].set_ylabel("|residual| (open: below its fit error)")
     axes[1, 0].set_ylabel("fit error of the residual")
     axes[0, -1].legend(fontsize=7, ncol=2, title="dotted: order 1", title_fontsize=7)
-    fig.suptitle("Jump-condition residuals of phase-field equilibria (eps, xi, h refined "
-                 "together; xi = 1.25 eps, h = eps / 2.7)")
+    fig.suptitle("Jump-condition residuals of phase-field equilibria\n(eps, xi, h refined "
+                 "together; xi = 1.25 eps, h = eps / 2.7)", fontsize=10)
     fig.tight_layout()
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)

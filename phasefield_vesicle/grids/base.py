@@ -13,7 +13,7 @@ A backend wraps a py-pde grid and supplies exactly what differs between geometri
 * ``neighbors()``: the stencil as a table (neighbour index, coefficient), from which the
   weighted operators ``weighted_laplace(c, a)`` = div(c grad a) and
   ``gradient_square(a)`` = |grad a|^2 are built once for both geometries (the periodic
-  box overrides them with direct stencil loops, 5x faster than the table);
+  box overrides them with direct stencil loops, 2-3x faster than the table);
 * ``wall_mask()``: the outermost layer of cells, where the membrane must never be;
 * ``meridian_coordinates()``: (rho, z) of every cell, rho the distance from the z axis,
   for seeding axisymmetric shapes.

@@ -118,8 +118,7 @@ class PhaseAreaConstraint:
         self.eps = eps
 
     def value(self, ws: Workspace) -> float:
-        return float(np.dot(ws.w, kernels.phase_density(ws.phi.ravel(), ws.state[1].ravel(),
-                                                        self.eps)))
+        return kernels.phase_area_value(ws.phi.ravel(), ws.state[1].ravel(), ws.w, self.eps)
 
     def value_gradient(self, ws: Workspace, grad: np.ndarray) -> float:
         return kernels.phase_area_value_gradient(

@@ -7,7 +7,6 @@ model evaluation costs two Laplacians (of phi and of k g) plus these passes.
 from __future__ import annotations
 
 import numba as nb
-import numpy as np
 
 from ..units import AREA_CONSTANT, BENDING_CONSTANT, DELTA_CONSTANT, SQRT2, VOLUME_A, VOLUME_B
 
@@ -65,14 +64,14 @@ def area_value(phi, lap, w, eps):
 
 
 @nb.njit(cache=True)
-def phase_density(phi, u, eps):
-    """delta_eps(phi) (1 + u) / 2: the integrand of the phase-A area."""
-    out = np.empty(phi.size)
+def phase_area_value(phi, u, w, eps):
+    """A_A = sum w delta_eps(phi) (1 + u) / 2 alone (phase_area_value_gradient's value)."""
     c = 0.5 * DELTA_CONSTANT / eps
+    total = 0.0
     for i in range(phi.size):
         q = 1.0 - phi[i] * phi[i]
-        out[i] = c * q * q * (1.0 + u[i])
-    return out
+        total += w[i] * c * q * q * (1.0 + u[i])
+    return total
 
 
 @nb.njit(cache=True)
