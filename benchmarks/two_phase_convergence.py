@@ -14,6 +14,8 @@ successive eps. Writes benchmarks/results/two_phase_convergence.csv and prints m
     python benchmarks/two_phase_convergence.py [--only 4]
 
 ``--only`` reruns the points of those indices and keeps the other rows of the CSV.
+``--xi-study`` instead relaxes the Gaussian point at eps = 0.1 with xi = 1.25 eps and
+0.82 eps and prints the Gaussian energy's error at each (its first order in xi).
 """
 
 from __future__ import annotations
@@ -39,13 +41,13 @@ KEYS = ("v", "fraction", "sigma", "kG_A", "C_A")
 EPSILONS = (0.1, 0.08, 0.06)
 
 
-def phase_field(v, f, sigma, eps, kg=0.0, c=0.0):
+def phase_field(v, f, sigma, eps, kg=0.0, c=0.0, xi_per_eps=1.25):
     h = eps / 2.5
     box = [1.3 + 8 * eps, 2 * (2.0 + 8 * eps)]
     scene = scene_from_dict({
         "scene": {"name": f"conv-{v}-{f}-{sigma}-{kg}-{c}-{eps}"},
         "membrane": {"initial": "prolate", "reduced_volume": v},
-        "phases": {"fraction": f, "line_tension": sigma, "interface_width": 1.25 * eps,
+        "phases": {"fraction": f, "line_tension": sigma, "interface_width": xi_per_eps * eps,
                    "gaussian_modulus": [kg, 0.0], "spontaneous_curvature": [c, 0.0]},
         "grid": {"cells": [round(box[0] / h), round(box[1] / h)], "interface_width": eps,
                  "box": box},
@@ -83,18 +85,34 @@ def measure(point) -> list[dict]:
     return rows
 
 
+def xi_study() -> None:
+    """The Gaussian point at eps = 0.1: its error against xi at fixed eps."""
+    v, f, sigma, kg, c = POINTS[3]
+    ref = solve_two_phase(v, f, sigma, gaussian_modulus=(kg, 0.0)).parts["gaussian"]
+    print("| xi / eps | xi | Gaussian energy (phi = 0) | sharp | error |\n|---|---|---|---|---|")
+    for ratio in (1.25, 0.82):
+        s = phase_field(v, f, sigma, 0.1, kg, c, ratio)[1]
+        e = s["energy_gaussian_sharp"]
+        print(f"| {ratio} | {0.1 * ratio:.3f} | {e:.4f} | {ref:.4f} | {abs(e / ref - 1):.2e} |")
+
+
 def stored_rows() -> list[dict]:
     """Rows of the existing CSV, numbers as floats (points without C_A get C_A = 0)."""
     if not OUT.exists():
         return []
     with open(OUT, newline="") as fh:
-        return [{"C_A": 0.0, **{k: float(x) for k, x in r.items()}} for r in csv.DictReader(fh)]
+        rows = [{"C_A": 0.0, **{k: float(x) for k, x in r.items()}} for r in csv.DictReader(fh)]
+    return [{**r, "steps": int(r["steps"])} for r in rows]
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--only", type=int, nargs="+", help="indices into POINTS to rerun")
+    parser.add_argument("--xi-study", action="store_true", help="xi at fixed eps instead")
     args = parser.parse_args()
+    if args.xi_study:
+        xi_study()
+        return
     chosen = range(len(POINTS)) if args.only is None else args.only
     old = stored_rows()
     rows = []

@@ -16,19 +16,24 @@ from pde import CartesianGrid
 from .base import Solver, StencilGrid, symbol
 
 # The kernels walk rows along z and pick the x and y neighbours' rows once per row, not
-# per cell (3x faster than wrapping every index; the Laplacian, called most, also treats
-# the two wrapped ends of each row apart). The loop skeleton repeats on purpose: numba
-# compiles each kernel into one tight loop.
+# per cell (3x faster than wrapping every index); the Laplacian, called most, also treats
+# the two wrapped ends of each row apart.
+
+
+@nb.njit(inline="always")
+def _neighbour_rows(a, i, j):
+    """Row (i, j, :) of a and the rows of its four x and y neighbours (periodic)."""
+    nx, ny = a.shape[0], a.shape[1]
+    return a[i, j], a[(i - 1) % nx, j], a[(i + 1) % nx, j], a[i, (j - 1) % ny], a[i, (j + 1) % ny]
 
 
 @nb.njit(cache=True)
 def _laplace_periodic(a, out, cx, cy, cz):
     nx, ny, nz = a.shape
     for i in range(nx):
-        im, ip = (i - 1) % nx, (i + 1) % nx
         for j in range(ny):
-            jm, jp = (j - 1) % ny, (j + 1) % ny
-            row, xm, xp, ym, yp, o = a[i, j], a[im, j], a[ip, j], a[i, jm], a[i, jp], out[i, j]
+            row, xm, xp, ym, yp = _neighbour_rows(a, i, j)
+            o = out[i, j]
             for k in range(nz):
                 c = row[k]
                 o[k] = cx * (xm[k] + xp[k] - 2 * c) + cy * (ym[k] + yp[k] - 2 * c)
@@ -42,12 +47,10 @@ def _laplace_periodic(a, out, cx, cy, cz):
 def _weighted_laplace_periodic(c, a, out, cx, cy, cz):
     nx, ny, nz = a.shape
     for i in range(nx):
-        im, ip = (i - 1) % nx, (i + 1) % nx
         for j in range(ny):
-            jm, jp = (j - 1) % ny, (j + 1) % ny
-            ar, cr, o = a[i, j], c[i, j], out[i, j]
-            axm, axp, aym, ayp = a[im, j], a[ip, j], a[i, jm], a[i, jp]
-            cxm, cxp, cym, cyp = c[im, j], c[ip, j], c[i, jm], c[i, jp]
+            ar, axm, axp, aym, ayp = _neighbour_rows(a, i, j)
+            cr, cxm, cxp, cym, cyp = _neighbour_rows(c, i, j)
+            o = out[i, j]
             for k in range(nz):
                 ci, ai = cr[k], ar[k]
                 o[k] = 0.5 * (
@@ -64,10 +67,9 @@ def _weighted_laplace_periodic(c, a, out, cx, cy, cz):
 def _gradient_square_periodic(a, out, cx, cy, cz):
     nx, ny, nz = a.shape
     for i in range(nx):
-        im, ip = (i - 1) % nx, (i + 1) % nx
         for j in range(ny):
-            jm, jp = (j - 1) % ny, (j + 1) % ny
-            row, xm, xp, ym, yp, o = a[i, j], a[im, j], a[ip, j], a[i, jm], a[i, jp], out[i, j]
+            row, xm, xp, ym, yp = _neighbour_rows(a, i, j)
+            o = out[i, j]
             for k in range(nz):
                 ai = row[k]
                 o[k] = 0.5 * (cx * ((xm[k] - ai) ** 2 + (xp[k] - ai) ** 2)

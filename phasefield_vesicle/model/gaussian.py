@@ -68,7 +68,7 @@ class GaussianTerm:
     name = "gaussian"
 
     def __init__(self, grid, eps: float, moduli: tuple[float, float]):
-        self.grid, self.eps = grid, eps
+        self.eps = eps
         # the phase with the larger kG is the reference (kG_ref K integrates to the
         # constant 4 pi kG_ref); the other one enters through h(+-u) = its indicator
         self._sign = 1.0 if moduli[0] <= moduli[1] else -1.0
@@ -112,8 +112,13 @@ class GaussianTerm:
         (g, g1, _), (_, h1, _), c = v["G"], v["h"], self._c
         dt = self._dt
         e_phi = c * (g1 * v["Phi"] + dt[0] @ (g * v["Phi_x"][0]) + dt[1] @ (g * v["Phi_x"][1]))
-        e_h = c * (dt[0] @ (g * v["Phi_y"][0]) + dt[1] @ (g * v["Phi_y"][1]) + g * v["Phi_h"])
-        return c * float(np.dot(g, v["Phi"])), e_phi, h1 * e_h
+        return c * float(np.dot(g, v["Phi"])), e_phi, h1 * self._d_energy_dh(v)
+
+    def _d_energy_dh(self, v: dict) -> np.ndarray:
+        """dE/dh at fixed phi (h taken as a free field)."""
+        g, dt = v["G"][0], self._dt
+        return self._c * (dt[0] @ (g * v["Phi_y"][0]) + dt[1] @ (g * v["Phi_y"][1])
+                          + g * v["Phi_h"])
 
     def gradient(self, state: np.ndarray) -> np.ndarray:
         """The W-gradient (dE/dphi, dE/du) / w, shaped like the state."""
@@ -164,7 +169,7 @@ class GaussianTerm:
                      + diag(g1 * v["Phi_h"])
                      + sum(dt[i] @ diag(g * w) @ d[k] for (i, k), w in phi_xy.items())
                      + sum(dt[i] @ diag(g * m * x[i] / s) for i in (0, 1)))
-        e_h = c * (dt[0] @ (g * v["Phi_y"][0]) + dt[1] @ (g * v["Phi_y"][1]) + g * v["Phi_h"])
+        e_h = self._d_energy_dh(v)
         inv_w = diag(1.0 / self._w)
         blocks = {
             (0, 0): inv_w @ phi_phi,

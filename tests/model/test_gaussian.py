@@ -144,7 +144,7 @@ def test_equilibrium_follows_the_sharp_solver_with_a_gaussian_modulus_difference
     ref_energy = sharp[-0.5].energy - sharp[0.0].energy
     ref_radius = sharp[-0.5].boundary_radius - sharp[0.0].boundary_radius
     assert d_energy == pytest.approx(ref_energy, rel=0.1)
-    assert d_radius == pytest.approx(ref_radius, rel=0.25)
+    assert d_radius == pytest.approx(ref_radius, rel=0.15)
     gaussian = pf[-0.5]["energy_gaussian_sharp"]
     assert gaussian == pytest.approx(sharp[-0.5].parts["gaussian"], rel=0.1)
     assert pf[-0.5]["energy_parts"]["gaussian"] == pytest.approx(gaussian, rel=0.01)
