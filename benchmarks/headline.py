@@ -13,7 +13,10 @@
    it reached, still short of equilibrium, gives a lower bound on T_eq and so on the
    explicit time and the speed-up (``lower_bound`` in the JSON).
 2. 3D step time against its floor: the bare FFT time of the same size times the number
-   of transforms per step (counted by instrumenting scipy.fft).
+   of transforms per step (counted by instrumenting scipy.fft), the bare transforms
+   timed right after every step (this machine's FFT speed drifts by up to 2x within a
+   minute while memory-bound passes do not, so a floor timed apart from its steps moves
+   the ratio by more than any optimization); the ratio is the median over the steps.
 3. The sharp solver against the cylindrical phase field for the same equilibrium.
 4. Cost growth: wall time per step against cell count in both geometries.
 
@@ -175,28 +178,38 @@ class FFTCounter:
             setattr(scipy.fft, name, fn)
 
 
-def step_timer(data: dict, linear: str, steps: int = 8):
-    """(median seconds per IMEX RK111 step attempt, FFT calls per step, setup) from the
-    initial state at dt = 1e-3, after one warm-up step (accepted steps advance the state,
-    rejected ones are timed too; the median keeps one slow step, e.g. a page-faulting
-    first allocation or the other core's load, from setting the figure)."""
+def step_timer(data: dict, linear: str, steps: int = 8, probe=None):
+    """(median seconds per IMEX RK111 step attempt, FFT calls per step, setup, the step
+    times, the probe times) from the initial state at dt = 1e-3, after one warm-up step
+    (accepted steps advance the state, rejected ones are timed too; the median keeps one
+    slow step, e.g. the other core's load, from setting the figure). ``probe()``, if
+    given, runs right after every timed step and returns a time measured then, so that a
+    reference (the bare FFTs) is measured under the same machine load as its step."""
     setup = build(scene_from_dict(data))
     stepper = IMEXStepper(setup.model, TABLEAUX["RK111"], linear)
     x, ev = setup.state, setup.model.evaluate(setup.state)
     dt = 1e-3
     stepper.step(x, ev, dt)  # compile and warm caches
-    times = []
-    with FFTCounter() as counter:
-        for _ in range(steps):
+    times, probes = [], []
+    for _ in range(steps):
+        with FFTCounter() as counter:
             t0 = time.perf_counter()
             res = stepper.step(x, ev, dt)
             times.append(time.perf_counter() - t0)
-            if res.ok:
-                x, ev = res.state, res.evaluation
-    return float(np.median(times)), {k: v / steps for k, v in counter.counts.items() if v}, setup
+        if probe is not None:
+            probes.append(probe())
+        if res.ok:
+            x, ev = res.state, res.evaluation
+    ffts = {k: v for k, v in counter.counts.items() if v}
+    return float(np.median(times)), ffts, setup, np.array(times), np.array(probes)
 
 
-def three_d_floor(n: int, phases: bool) -> dict:
+def three_d_floor(n: int, phases: bool, steps: int = 15) -> dict:
+    """Step time against the FFT floor at n^3: after every timed step the bare rfftn and
+    irfftn of the same size are timed (median of 3 calls each) and that step's floor is
+    their times the transforms it made; the ratio is the median of step / floor over the
+    steps (this machine's speed drifts by 2x within a minute, so the two are measured
+    side by side, not minutes apart)."""
     eps = max(0.14, 2.5 * 4.0 / n)
     data = {
         "scene": {"name": f"3d-{n}", "geometry": "3d"},
@@ -208,15 +221,22 @@ def three_d_floor(n: int, phases: bool) -> dict:
     if phases:
         data["phases"] = {"fraction": 0.25, "line_tension": 5.0, "interface_width": 1.2 * eps,
                           "initial": "random", "noise": 0.3, "seed": 1}
-    seconds, ffts, _ = step_timer(data, "stabilized")
     a = np.random.default_rng(0).standard_normal((n, n, n))
     fa = scipy.fft.rfftn(a)
-    t_r = time_per_call(lambda: scipy.fft.rfftn(a), 10)
-    t_i = time_per_call(lambda: scipy.fft.irfftn(fa, a.shape), 10)
-    floor = ffts.get("rfftn", 0) * t_r + ffts.get("irfftn", 0) * t_i
+
+    def probe():
+        return (time_per_call(lambda: scipy.fft.rfftn(a), 3, 0),
+                time_per_call(lambda: scipy.fft.irfftn(fa, a.shape), 3, 0))
+
+    seconds, ffts, _, times, probes = step_timer(data, "stabilized", steps, probe)
+    t_r, t_i = np.median(probes, axis=0)
+    floors = ffts.get("rfftn", 0) * probes[:, 0] + ffts.get("irfftn", 0) * probes[:, 1]
+    floor = float(np.median(floors))
     return {"cells": n**3, "fields": 2 if phases else 1, "step_seconds": seconds,
-            "ffts_per_step": ffts, "rfftn_seconds": t_r, "irfftn_seconds": t_i,
-            "fft_floor_seconds": floor, "step_over_floor": seconds / floor if floor else None,
+            "ffts_per_step": ffts, "rfftn_seconds": float(t_r), "irfftn_seconds": float(t_i),
+            "fft_floor_seconds": floor, "step_over_floor": float(np.median(times / floors)),
+            "step_over_floor_quartiles": [float(q) for q in
+                                          np.percentile(times / floors, [25, 75])],
             "steps_per_5_minutes": 300 / seconds}
 
 
@@ -229,7 +249,7 @@ def cost_growth(quick: bool) -> list[dict]:
                                                       round(176 * scale)]})
         data["grid"]["interface_width"] = 0.07 / scale  # >= 2 h at every scale
         for linear in ("jacobian", "stabilized"):
-            seconds, _, setup = step_timer(data, linear)
+            seconds, _, setup, _, _ = step_timer(data, linear)
             rows.append({"geometry": "axisymmetric", "linear": linear,
                          "cells": int(np.prod(setup.grid.shape)), "step_seconds": seconds})
     for n in ((32, 40) if quick else (32, 40, 48, 64)):

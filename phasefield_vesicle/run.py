@@ -167,6 +167,7 @@ class Recorder:
             drift=self.drift, elapsed=self.progress.elapsed(),
             dt_next=loop.get("dt_next", last["dt"]),
             stage_multipliers=np.asarray(loop.get("stage_multipliers", [])),
+            multiplier_rates=np.asarray(loop.get("multiplier_rates", [])),
         )
         self._last_checkpoint = time.monotonic()
 
@@ -374,10 +375,16 @@ def run_imex(setup: Setup, rec: Recorder, start: dict | None = None) -> tuple[st
         ctrl.dt, ctrl.total_rejections = float(start["dt_next"]), int(start["rejected"])
         if np.size(start["stage_multipliers"]):
             stepper.stage_multipliers = np.array(start["stage_multipliers"], dtype=float)
+        if np.size(start.get("multiplier_rates", [])):  # absent in older checkpoints
+            stepper.multiplier_rates = np.array(start["multiplier_rates"], dtype=float)
     ev = model.evaluate(x)
 
     def loop():
-        return {"dt_next": ctrl.dt, "stage_multipliers": stepper.stage_multipliers.copy()}
+        def saved(a: np.ndarray | None) -> np.ndarray:
+            return np.zeros(0) if a is None else a.copy()
+
+        return {"dt_next": ctrl.dt, "stage_multipliers": saved(stepper.stage_multipliers),
+                "multiplier_rates": saved(stepper.multiplier_rates)}
 
     if start is None:
         rec.record(step, t, 0.0, x, ev, 0, loop())

@@ -118,10 +118,10 @@ def spontaneous_curvature(scene: Scene, arc: np.ndarray, rho: np.ndarray, z: np.
 def centre_constraints(grid: GridBackend) -> list[CentreConstraint]:
     """Hold the centre of volume on every axis along which the grid is translation
     invariant: z on the axisymmetric grid, x, y, z in the periodic box."""
+    axes = grid.pde_grid.axes_coords
     if grid.geometry == "axisymmetric":
-        return [CentreConstraint(grid.meridian_coordinates()[1], "z")]
-    coords = grid.pde_grid.cell_coords
-    return [CentreConstraint(coords[..., d], a) for d, a in enumerate("xyz")]
+        return [CentreConstraint(axes[1], 1, "z")]
+    return [CentreConstraint(axes[d], d, a) for d, a in enumerate("xyz")]
 
 
 def initial_composition(scene: Scene, grid: GridBackend, arc: np.ndarray,

@@ -68,31 +68,30 @@ class IMEXStepper:
         self.constraint_tolerance = constraint_tolerance
         self.energy_slack = energy_slack
         self.max_newton = max_newton
-        self.stage_multipliers = np.zeros((tableau.stages, len(model.constraints)))
+        #: multipliers of each stage of the last accepted step (None before the first) and
+        #: their rates d mu / dt over it (None before the second): with the chord
+        #: projection the next step starts from mu + dt rate, one iteration fewer in smooth
+        #: evolution (Newton starts from mu: its iteration count sets the adaptive dt)
+        self.stage_multipliers: np.ndarray | None = None
+        self.multiplier_rates: np.ndarray | None = None
         w = model.grid.cell_volumes.ravel()
-        self._w = float(w[0]) if np.all(w == w[0]) else w
+        self._w = w[:1].copy() if np.all(w == w[0]) else w
         self._gmask = model.constraint_fields
         self._dmask = self._gmask if self.linear.field_diagonal else np.ones_like(self._gmask)
         self._dirs: np.ndarray | None = None
+        self._scratch: np.ndarray | None = None  # the projection's constraint gradients
         self.chord = self.linear.field_diagonal
         #: iterations per stage of an easy projection: Newton converges quadratically,
         #: the chord iteration linearly (~1e-3 per iteration)
         self.easy_iterations = 8 if self.chord else 4
 
     def _jacobian(self, grads: np.ndarray, dirs: np.ndarray) -> np.ndarray:
-        """J_cd = <dC_c/dX, dirs_d>_w, field by field over the nonzero gradient blocks."""
-        n, nf = self._gmask.shape
-        jac = np.zeros((n, n))
-        for f in range(nf):
-            rows = np.flatnonzero(self._gmask[:, f])
-            if rows.size:
-                span = slice(rows[0], rows[-1] + 1)
-                g = grads[span, f].reshape(span.stop - span.start, -1)
-                d = dirs[:, f].reshape(n, -1)
-                if isinstance(self._w, float):  # uniform cells: weight after the product
-                    jac[span] += self._w * (g @ d.T)
-                else:
-                    jac[span] += (g * self._w) @ d.T
+        """J_cd = <dC_c/dX, dirs_d>_w over the blocks where both can be nonzero."""
+        n = len(grads)
+        jac = np.empty((n, n))
+        kernels.gram(grads.reshape(n, *self._gmask.shape[1:], -1),
+                     dirs.reshape(n, *self._gmask.shape[1:], -1),
+                     self._w, self._gmask, self._dmask, jac)
         return jac
 
     def _project(self, base: np.ndarray, dirs: np.ndarray, scale: float, mu: np.ndarray):
@@ -110,11 +109,13 @@ class IMEXStepper:
         model = self.model
         x, d = base.reshape(len(base), -1), dirs.reshape(*self._gmask.shape, -1)
         kernels.accumulate(x, scale * mu, d, self._dmask)
+        if self._scratch is None or self._scratch.shape != dirs.shape:
+            self._scratch = np.zeros_like(dirs)
         err = previous = np.inf
         for it in range(self.max_newton + 1):
             fresh = it == 0 or not self.chord
             if fresh:
-                values, grads = model.constraint_values_gradients(base)
+                values, grads = model.constraint_values_gradients(base, self._scratch)
             else:
                 values = model.constraint_values(base)
             residual = values - model.targets
@@ -124,7 +125,8 @@ class IMEXStepper:
             if fresh:
                 jac = scale * self._jacobian(grads, dirs)
             elif err > 0.1 * previous:
-                jac = scale * self._jacobian(model.constraint_values_gradients(base)[1], dirs)
+                grads = model.constraint_values_gradients(base, self._scratch)[1]
+                jac = scale * self._jacobian(grads, dirs)
             previous = err
             delta = np.linalg.lstsq(jac, -residual, rcond=1e-12)[0]
             mu = mu + delta
@@ -134,38 +136,42 @@ class IMEXStepper:
     def step(self, x0: np.ndarray, ev0: Evaluation, dt: float) -> StepResult:
         """Advance x0 by dt; ``ok`` False (with the reason) if the step must be rejected."""
         tab, model = self.tableau, self.model
-        increments = [np.zeros_like(x0)]
+        increments = [None]  # dX_0 = 0 never enters the sums
         gradients = [ev0.gradient]
         cgrads = ev0.constraint_gradients
         its = 0
         x, ev = x0, ev0
         lin = self.linear
-        lin.prepare(x0, self.stage_multipliers[-1])
+        guesses = np.zeros((tab.stages, len(model.constraints)))
+        if self.stage_multipliers is not None:
+            guesses += self.stage_multipliers
+        if self.multiplier_rates is not None and self.chord:
+            guesses += dt * self.multiplier_rates
+        lin.prepare(x0, guesses[-1])
+        mus = np.empty_like(guesses)
         for i in range(1, tab.stages + 1):
             tau = dt * tab.implicit[i, i]
             solve = lin.solver(tau)
-            rhs = np.zeros_like(x0)
-            for j in range(i):
-                a, h = tab.explicit[i, j], tab.implicit[i, j]
-                if a:
-                    rhs -= dt * a * gradients[j]
-                if j > 0 and a != h:
-                    rhs += dt * (a - h) * lin.apply(increments[j])
-            base = x0 + solve(rhs)
+            terms = [(-dt * tab.explicit[i, j], gradients[j]) for j in range(i)
+                     if tab.explicit[i, j]]
+            terms += [(dt * (tab.explicit[i, j] - tab.implicit[i, j]), lin.apply(increments[j]))
+                      for j in range(1, i) if tab.explicit[i, j] != tab.implicit[i, j]]
+            base = solve(_weighted_sum(terms, x0))
+            base += x0
             if self._dirs is None or self._dirs.shape != cgrads.shape:
-                self._dirs = np.empty_like(cgrads)
+                self._dirs = np.zeros_like(cgrads)  # the blocks outside _gmask stay zero
             dirs = self._dirs
             for g, d, fields in zip(cgrads, dirs, self._gmask, strict=True):
                 solve(g, out=d, fields=fields)
-            x, mu, n, err = self._project(base, dirs, -tau, self.stage_multipliers[i - 1])
+            x, mu, n, err = self._project(base, dirs, -tau, guesses[i - 1])
             its += n
-            if not np.all(np.isfinite(x)):
+            if not np.isfinite(kernels.max_abs(x.reshape(-1))):
                 return StepResult(False, x0, None, mu, "the state became NaN or inf", its)
             if err > self.constraint_tolerance:
                 return StepResult(
                     False, x0, None, mu, f"constraint error {err:.2e} after projection", its
                 )
-            self.stage_multipliers[i - 1] = mu
+            mus[i - 1] = mu
             ev = model.evaluate(x)
             if i < tab.stages:
                 increments.append(x - x0)
@@ -173,13 +179,27 @@ class IMEXStepper:
                 cgrads = ev.constraint_gradients
         if not np.isfinite(ev.energy):
             return StepResult(False, x0, None, mu, "the energy became NaN or inf", its)
-        if np.max(np.abs(x[0])) > 2.0:
+        if kernels.max_abs(x[0].reshape(-1)) > 2.0:
             return StepResult(False, x0, None, mu, "phi left [-2, 2] (blow-up)", its)
         if ev.energy > ev0.energy + self.energy_slack * max(abs(ev0.energy), 1.0):
             return StepResult(
                 False, x0, None, mu, f"energy rose by {ev.energy - ev0.energy:.3e}", its
             )
+        if self.stage_multipliers is not None:
+            self.multiplier_rates = (mus - self.stage_multipliers) / dt
+        self.stage_multipliers = mus
         return StepResult(True, x, ev, mu, "", its, its <= self.easy_iterations * tab.stages)
+
+
+def _weighted_sum(terms: list, like: np.ndarray) -> np.ndarray:
+    """sum of c a over the (c, a) in terms (zeros shaped like ``like`` if none)."""
+    if not terms:
+        return np.zeros_like(like)
+    (c, a), *rest = terms
+    out = np.multiply(a, c)
+    for c, a in rest:
+        out += c * a
+    return out
 
 
 def combine(coefficients: np.ndarray, arrays: np.ndarray) -> np.ndarray:

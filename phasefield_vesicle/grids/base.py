@@ -39,6 +39,9 @@ class GridBackend(Protocol):
     shape: tuple[int, ...]
     spacing: np.ndarray
     cell_volumes: np.ndarray
+    #: (w0, w1, w2) with cell_volumes = w0[i] w1[j] w2[k] on the grid seen as three axes
+    #: (the axisymmetric (nr, nz) as (nr, nz, 1)): integrals without reading a weight field
+    volume_factors: tuple[np.ndarray, np.ndarray, np.ndarray]
 
     def laplace(self, a: np.ndarray, out: np.ndarray | None = None) -> np.ndarray: ...
 

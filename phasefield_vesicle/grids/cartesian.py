@@ -57,10 +57,11 @@ def _weighted_laplace_periodic(c, a, out, cx, cy, cz):
                     cx * ((cxm[k] + ci) * (axm[k] - ai) + (cxp[k] + ci) * (axp[k] - ai))
                     + cy * ((cym[k] + ci) * (aym[k] - ai) + (cyp[k] + ci) * (ayp[k] - ai))
                 )
-            for k in range(nz):
-                km, kp = (k - 1) % nz, (k + 1) % nz
-                ci, ai = cr[k], ar[k]
-                o[k] += 0.5 * cz * ((cr[km] + ci) * (ar[km] - ai) + (cr[kp] + ci) * (ar[kp] - ai))
+            for k in range(nz):  # the faces (k, k + 1), each added to both its cells
+                kp = k + 1 if k < nz - 1 else 0
+                flux = 0.5 * cz * (cr[kp] + cr[k]) * (ar[kp] - ar[k])
+                o[k] += flux
+                o[kp] -= flux
 
 
 @nb.njit(cache=True)
@@ -74,9 +75,18 @@ def _gradient_square_periodic(a, out, cx, cy, cz):
                 ai = row[k]
                 o[k] = 0.5 * (cx * ((xm[k] - ai) ** 2 + (xp[k] - ai) ** 2)
                               + cy * ((ym[k] - ai) ** 2 + (yp[k] - ai) ** 2))
-            for k in range(nz):
-                ai = row[k]
-                o[k] += 0.5 * cz * ((row[(k - 1) % nz] - ai) ** 2 + (row[(k + 1) % nz] - ai) ** 2)
+            for k in range(nz):  # the faces (k, k + 1), half to each of their cells
+                kp = k + 1 if k < nz - 1 else 0
+                half = 0.5 * cz * (row[kp] - row[k]) ** 2
+                o[k] += half
+                o[kp] += half
+
+
+@nb.njit(cache=True)
+def _scale_spectrum(bh, factor):
+    """bh *= factor in place, complex by real (numpy casts factor to complex: 2x slower)."""
+    for i in range(bh.size):
+        bh[i] = bh[i] * factor[i]
 
 
 class CartesianBackend(StencilGrid):
@@ -92,6 +102,8 @@ class CartesianBackend(StencilGrid):
         self.spacing = np.asarray(self.pde_grid.discretization, dtype=float)
         self.cell_volume = float(np.prod(self.spacing))
         self.cell_volumes = np.full(self.shape, self.cell_volume)
+        nx, ny, nz = self.shape
+        self.volume_factors = (np.full(nx, self.cell_volume), np.ones(ny), np.ones(nz))
         self._c = tuple(float(c) for c in 1.0 / self.spacing**2)
         self._eig: np.ndarray | None = None
 
@@ -161,7 +173,7 @@ class CartesianBackend(StencilGrid):
                 cache.clear()
                 cache[tau] = 1.0 / (1.0 + tau * p)
             bh = scipy.fft.rfftn(b)
-            bh *= cache[tau]
-            return scipy.fft.irfftn(bh, s=shape)
+            _scale_spectrum(bh.reshape(-1), cache[tau].reshape(-1))
+            return scipy.fft.irfftn(bh, s=shape, overwrite_x=True)
 
         return solve

@@ -76,8 +76,9 @@ class CylindricalBackend(StencilGrid):
         self.spacing = np.asarray(self.pde_grid.discretization, dtype=float)
         self.r, self.z = (np.asarray(c, dtype=float) for c in self.pde_grid.axes_coords)
         dr, dz = self.spacing
+        self.volume_factors = (2 * np.pi * dr * dz * self.r, np.ones(nz), np.ones(1))
         self.cell_volumes = np.ascontiguousarray(
-            np.broadcast_to((2 * np.pi * dr * dz * self.r)[:, None], self.shape)
+            np.broadcast_to(self.volume_factors[0][:, None], self.shape)
         )
         faces = np.arange(nr + 1) * dr  # r_{i-1/2}, i = 0..nr
         self._cm = faces[:-1] / self.r  # r_{i-1/2} / r_i

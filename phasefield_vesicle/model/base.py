@@ -27,20 +27,35 @@ class Workspace:
         self.phi = state[0]
         self.w = grid.cell_volumes.ravel()
         self._lap_phi: np.ndarray | None = None
-        self._volume_weight: tuple[np.ndarray, np.ndarray] | None = None
+        self._psi_marginals: list[np.ndarray] | None = None
 
     @property
     def laplace_matrix(self) -> sparse.csr_matrix:
         return self.grid.laplace_matrix()
 
     @property
-    def volume_weight(self) -> tuple[np.ndarray, np.ndarray]:
-        """(psi(phi), psi'(phi)), flat: the volume functional's weight and derivative."""
-        if self._volume_weight is None:
-            psi, dpsi = np.empty(self.phi.size), np.empty(self.phi.size)
-            kernels.volume_weight(self.phi.ravel(), psi, dpsi)
-            self._volume_weight = psi, dpsi
-        return self._volume_weight
+    def view3(self) -> tuple[int, int, int]:
+        """The grid's shape as three axes (the axisymmetric (nr, nz) as (nr, nz, 1))."""
+        return (*self.phi.shape, 1, 1)[:3]
+
+    def psi_derivative(self, out: np.ndarray, axis: int | None = None,
+                       coordinate: np.ndarray | None = None) -> None:
+        """out = psi'(phi), or x_axis psi'(phi) with the cell centres ``coordinate``."""
+        scales = [np.ones(n) for n in self.view3]
+        if axis is not None:
+            scales[axis] = coordinate
+        kernels.psi_derivative(self.phi.reshape(self.view3), *scales, out.reshape(self.view3))
+
+    @property
+    def psi_marginals(self) -> list[np.ndarray]:
+        """Per grid axis a, sum over the other axes of w psi(phi): the volume is the sum
+        of any of them, the centre along a its first moment (one pass, no field written)."""
+        if self._psi_marginals is None:
+            view = self.view3
+            m = [np.zeros(n) for n in view]
+            kernels.psi_marginals(self.phi.reshape(view), *self.grid.volume_factors, *m)
+            self._psi_marginals = m
+        return self._psi_marginals
 
     @property
     def lap_phi(self) -> np.ndarray:
@@ -119,10 +134,13 @@ class Model:
         ws = Workspace(self.grid, state)
         return np.array([c.value(ws) for c in self.constraints])
 
-    def constraint_values_gradients(self, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Values and gradients (shape (n_constraints, *state.shape)) of the constraints."""
+    def constraint_values_gradients(self, state: np.ndarray, out: np.ndarray | None = None
+                                    ) -> tuple[np.ndarray, np.ndarray]:
+        """Values and gradients (shape (n_constraints, *state.shape)) of the constraints;
+        ``out``, if given, receives the gradients: a buffer whose blocks outside
+        ``constraint_fields`` are zero (they are never written)."""
         ws = Workspace(self.grid, state)
-        return self._constraints(ws)
+        return self._constraints(ws, out)
 
     @property
     def constraint_fields(self) -> np.ndarray:
@@ -132,9 +150,11 @@ class Model:
             mask[n, list(c.fields)] = True
         return mask
 
-    def _constraints(self, ws: Workspace) -> tuple[np.ndarray, np.ndarray]:
-        grads = np.empty((len(self.constraints), *ws.state.shape))
-        grads[~self.constraint_fields] = 0.0
+    def _constraints(self, ws: Workspace, grads: np.ndarray | None = None
+                     ) -> tuple[np.ndarray, np.ndarray]:
+        if grads is None:
+            grads = np.empty((len(self.constraints), *ws.state.shape))
+            grads[~self.constraint_fields] = 0.0
         values = np.array(
             [c.value_gradient(ws, grads[n]) for n, c in enumerate(self.constraints)]
         )
@@ -174,18 +194,17 @@ class Model:
 
     def make_solver(self):
         """solve(b, tau, out, fields) = (I + tau A)^-1 b, field by field; ``fields`` (a
-        mask) names the fields where b may be nonzero, the others are zero at no cost (most
-        constraint gradients act on phi alone)."""
+        mask) names the fields where b may be nonzero: the solution is zero in the others,
+        which are left as they are in ``out`` (a caller that reuses ``out`` zeroes them
+        once; most constraint gradients act on phi alone)."""
         solvers = [self.grid.make_solver(s.a2, s.a1, s.a0) for s in self.stabilization]
 
         def solve(b: np.ndarray, tau: float, out: np.ndarray | None = None,
                   fields: np.ndarray | None = None) -> np.ndarray:
-            out = np.empty_like(b) if out is None else out
+            out = (np.empty_like(b) if fields is None else np.zeros_like(b)) if out is None else out
             for f, (sv, bi, oi) in enumerate(zip(solvers, b, out, strict=True)):
                 if fields is None or fields[f]:
                     oi[...] = sv(bi, tau)
-                else:
-                    oi.fill(0.0)
             return out
 
         return solve

@@ -58,12 +58,11 @@ class VolumeConstraint:
     fields = (0,)
 
     def value(self, ws: Workspace) -> float:
-        return float(np.dot(ws.w, ws.volume_weight[0]))
+        return float(ws.psi_marginals[0].sum())
 
     def value_gradient(self, ws: Workspace, grad: np.ndarray) -> float:
-        psi, dpsi = ws.volume_weight
-        grad[0].reshape(-1)[:] = dpsi
-        return float(np.dot(ws.w, psi))
+        ws.psi_derivative(grad[0])
+        return self.value(ws)
 
     def hessian(self, ws: Workspace) -> dict:
         p = ws.phi.ravel()
@@ -73,7 +72,8 @@ class VolumeConstraint:
 
 
 class CentreConstraint:
-    """Centre of volume along one axis, X_d = int x_d psi(phi) dx, held fixed.
+    """Centre of volume along grid axis ``axis``, X = int x psi(phi) dx, held fixed
+    (``coordinate``: the cell centres along that axis).
 
     Translations cost no energy, so the flow has a zero mode that lets the vesicle drift
     into the walls and makes the linearized step singular; holding the centre removes it.
@@ -84,24 +84,23 @@ class CentreConstraint:
     #: errors are measured against the volume of the unit sphere (R0^4 units), not 0
     scale = 4.0 * np.pi / 3.0
 
-    def __init__(self, coordinate: np.ndarray, axis: str):
-        self.x = np.ascontiguousarray(coordinate, dtype=float).ravel()
-        self.name = f"centre_{axis}"
-        self._xw: np.ndarray | None = None
+    def __init__(self, coordinate: np.ndarray, axis: int, name: str):
+        self.x = np.asarray(coordinate, dtype=float)
+        self.axis = axis
+        self.name = f"centre_{name}"
 
     def value(self, ws: Workspace) -> float:
-        if self._xw is None:
-            self._xw = self.x * ws.w
-        return float(np.dot(self._xw, ws.volume_weight[0]))
+        return float(self.x @ ws.psi_marginals[self.axis])
 
     def value_gradient(self, ws: Workspace, grad: np.ndarray) -> float:
-        np.multiply(self.x, ws.volume_weight[1], out=grad[0].reshape(-1))
+        ws.psi_derivative(grad[0], self.axis, self.x)
         return self.value(ws)
 
     def hessian(self, ws: Workspace) -> dict:
-        p = ws.phi.ravel()
+        p = ws.phi
         second = -2 * p * (VOLUME_A + VOLUME_B * p**2) + 2 * VOLUME_B * p * (1 - p**2)
-        return {(0, 0): sparse.diags(self.x * second)}
+        x = self.x.reshape([-1 if d == self.axis else 1 for d in range(p.ndim)])
+        return {(0, 0): sparse.diags((x * second).ravel())}
 
 
 class PhaseAreaConstraint:

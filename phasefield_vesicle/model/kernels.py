@@ -7,6 +7,7 @@ model evaluation costs two Laplacians (of phi and of k g) plus these passes.
 from __future__ import annotations
 
 import numba as nb
+import numpy as np
 
 from ..units import AREA_CONSTANT, BENDING_CONSTANT, DELTA_CONSTANT, SQRT2, VOLUME_A, VOLUME_B
 
@@ -75,29 +76,100 @@ def phase_area_value(phi, u, w, eps):
 
 
 @nb.njit(cache=True)
-def volume_weight(phi, psi, dpsi):
-    """psi(phi) = 1/2 + a (phi - phi^3/3) + b (phi^3/3 - phi^5/5), dpsi = psi'(phi) =
-    (1 - phi^2)(a + b phi^2): one pass, shared by the volume and the centre constraints."""
-    for i in range(phi.size):
-        p = phi[i]
-        p2 = p * p
-        p3 = p * p2
-        psi[i] = 0.5 + VOLUME_A * (p - p3 / 3.0) + VOLUME_B * (p3 / 3.0 - p3 * p2 / 5.0)
-        dpsi[i] = (1.0 - p2) * (VOLUME_A + VOLUME_B * p2)
+def psi_derivative(phi, s0, s1, s2, out):
+    """out = s0[i] s1[j] s2[k] psi'(phi), psi' = (1 - phi^2)(a + b phi^2), on a 3D view
+    (n0, n1, n2): the gradient of the volume (all s ones) or of a first moment (the
+    coordinate along its axis), in one pass."""
+    n0, n1, n2 = phi.shape
+    for i in range(n0):
+        for j in range(n1):
+            sij = s0[i] * s1[j]
+            for k in range(n2):
+                p2 = phi[i, j, k] ** 2
+                out[i, j, k] = sij * s2[k] * (1.0 - p2) * (VOLUME_A + VOLUME_B * p2)
+
+
+@nb.njit(cache=True)
+def psi_marginals(phi, w0, w1, w2, m0, m1, m2):
+    """Marginals m_a[i_a] = sum over the other axes of w psi(phi) on a 3D view (n0, n1, n2)
+    of the grid with cell volumes w = w0[i] w1[j] w2[k], in one pass that writes no
+    field: sum(m0) is V_psi and x_a . m_a the first moment along axis a (the volume and
+    centre constraints' values). psi = 1/2 + a (phi - phi^3/3) + b (phi^3/3 - phi^5/5)."""
+    n0, n1, n2 = phi.shape
+    for i in range(n0):
+        for j in range(n1):
+            row = 0.0
+            for k in range(n2):
+                p = phi[i, j, k]
+                p2 = p * p
+                p3 = p * p2
+                v = w2[k] * (0.5 + VOLUME_A * (p - p3 / 3.0)
+                             + VOLUME_B * (p3 / 3.0 - p3 * p2 / 5.0))
+                m2[k] += w0[i] * w1[j] * v
+                row += v
+            m1[j] += w0[i] * w1[j] * row
+            m0[i] += w0[i] * w1[j] * row
 
 
 @nb.njit(cache=True)
 def accumulate(x, coefficients, arrays, mask):
     """x[f] += sum_c coefficients[c] arrays[c, f] over the blocks with mask[c, f]; x is
-    (n_fields, n), arrays (n_c, n_fields, n): one pass per nonzero block, in place."""
+    (n_fields, n), arrays (n_c, n_fields, n): one streaming pass per nonzero block, in
+    place (blocks of 2^k cells lie 2^k apart, so visiting them in chunks instead thrashes
+    the cache sets: measured 1.7x slower at 64^3)."""
     for c in range(coefficients.size):
         a = coefficients[c]
         if a == 0.0:
             continue
         for f in range(x.shape[0]):
             if mask[c, f]:
+                xf, block = x[f], arrays[c, f]
                 for i in range(x.shape[1]):
-                    x[f, i] += a * arrays[c, f, i]
+                    xf[i] += a * block[i]
+
+
+@nb.njit(cache=True)
+def max_abs(a):
+    """max |a| over the flat array a, or inf if any entry is NaN or inf (one pass)."""
+    m = 0.0
+    for v in a:
+        if not np.isfinite(v):
+            return np.inf
+        m = max(m, abs(v))
+    return m
+
+
+@nb.njit(cache=True, fastmath=True)
+def gram(g, d, w, gmask, dmask, out):
+    """out[c, e] = sum_f sum_i w_i g[c, f, i] d[e, f, i] over the blocks both masks allow
+    (w of size 1: uniform cells), reading every block once: the constraint Jacobian
+    <dC_c/dX, dirs_e>_w. Works in chunks that stay in the L1 cache, one dot per pair and
+    chunk."""
+    nc, ne, n = g.shape[0], d.shape[0], g.shape[2]
+    chunk = 512
+    uniform = w.size == 1
+    out[:] = 0.0
+    for f in range(g.shape[1]):
+        for start in range(0, n, chunk):
+            stop = min(start + chunk, n)
+            for c in range(nc):
+                if not gmask[c, f]:
+                    continue
+                gc = g[c, f, start:stop]
+                for e in range(ne):
+                    if not dmask[e, f]:
+                        continue
+                    de = d[e, f, start:stop]
+                    s = 0.0
+                    if uniform:
+                        for i in range(stop - start):
+                            s += gc[i] * de[i]
+                        out[c, e] += w[0] * s
+                    else:
+                        wc = w[start:stop]
+                        for i in range(stop - start):
+                            s += wc[i] * gc[i] * de[i]
+                        out[c, e] += s
 
 
 @nb.njit(cache=True)

@@ -94,3 +94,33 @@ def test_bending_energy_of_the_tanh_sphere_converges_to_4pi(scene_factory):
         errors.append(abs(setup.model.evaluate(setup.state).energy / (4 * np.pi) - 1))
     order = np.log2(errors[0] / errors[1])
     assert 1.7 < order < 2.3
+
+
+@pytest.mark.parametrize("geometry", ["axisymmetric", "3d"])
+def test_volume_moments_and_gradients_match_direct_sums(geometry):
+    """The one-pass psi marginals give V_psi and the first moments, and psi_derivative the
+    gradients x_a psi'(phi), as plain numpy sums over the cells do."""
+    from phasefield_vesicle.grids import CartesianBackend, CylindricalBackend
+    from phasefield_vesicle.model.base import Workspace
+    from phasefield_vesicle.units import VOLUME_A, VOLUME_B
+
+    grid = (CylindricalBackend((12, 20), (1.5, 3.0)) if geometry == "axisymmetric"
+            else CartesianBackend((8, 10, 12), (2.0, 2.5, 3.0)))
+    phi = np.tanh(np.random.default_rng(3).standard_normal(grid.shape))
+    ws = Workspace(grid, phi[None])
+    p = phi
+    psi = 0.5 + VOLUME_A * (p - p**3 / 3) + VOLUME_B * (p**3 / 3 - p**5 / 5)
+    dpsi = (1 - p**2) * (VOLUME_A + VOLUME_B * p**2)
+    w = grid.cell_volumes
+    marginals = ws.psi_marginals
+    for axis, coords in enumerate(grid.pde_grid.axes_coords):
+        x = coords.reshape([-1 if d == axis else 1 for d in range(phi.ndim)])
+        assert marginals[axis].sum() == pytest.approx((w * psi).sum(), rel=1e-13)
+        assert coords @ marginals[axis] == pytest.approx((w * x * psi).sum(), rel=1e-12,
+                                                         abs=1e-13)
+        out = np.empty_like(phi)
+        ws.psi_derivative(out, axis, coords)
+        np.testing.assert_allclose(out, x * dpsi, rtol=1e-14, atol=1e-15)
+    out = np.empty_like(phi)
+    ws.psi_derivative(out)
+    np.testing.assert_allclose(out, dpsi, rtol=1e-14, atol=1e-15)
