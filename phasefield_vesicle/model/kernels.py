@@ -1,4 +1,5 @@
-"""Fused pointwise kernels of the diffuse functionals (grid-agnostic, on flat arrays).
+"""Fused pointwise kernels of the diffuse functionals (grid-agnostic: on flat arrays, or
+on the grid seen as three axes).
 
 Each kernel does one pass over memory and returns the integral it contributes, so a
 model evaluation costs two Laplacians (of phi and of k g) plus these passes.

@@ -78,3 +78,43 @@ def test_explicit_evolves_both_fields_of_a_two_phase_scene(scene_factory):
     assert summary["steps"] == 400 and summary["energy"] < e0
     assert summary["constraint_drift"] < 1e-8
     assert not np.allclose(state[1], setup.state[1])
+
+
+def test_extrapolated_multipliers_save_iterations_and_restart_exactly(scene_factory):
+    """The chord projection starts from mu + dt dmu/dt: fewer iterations than from mu
+    while a random composition coarsens (3D, two phases), the same state to round-off,
+    and a stepper given the saved multipliers and rates (what a checkpoint holds)
+    continues exactly as the uninterrupted one."""
+    setup = build(scene_factory(
+        geometry="3d", cells=(26, 26, 26), eps=0.35, grid={"box": [4.5, 4.5, 4.5]},
+        dynamics={"linear": "stabilized"},
+        phases={"fraction": 0.25, "line_tension": 5.0, "interface_width": 0.42,
+                "initial": "random", "noise": 0.3, "seed": 1}))
+    dt = 1e-3
+
+    def march(stepper, x, ev, steps, rates=True):
+        its = 0
+        for _ in range(steps):
+            if not rates:
+                stepper.multiplier_rates = None  # start every step from mu
+            res = stepper.step(x, ev, dt)
+            assert res.ok, res.reason
+            x, ev, its = res.state, res.evaluation, its + res.newton_iterations
+        return x, ev, its
+
+    x0, ev0 = setup.state, setup.model.evaluate(setup.state)
+    full = IMEXStepper(setup.model, TABLEAUX["RK111"], "stabilized")
+    x_half, ev_half, _ = march(full, x0, ev0, 6)
+    saved = full.stage_multipliers.copy(), full.multiplier_rates.copy()
+    x_full, _, its_extrapolated = march(full, x_half, ev_half, 6)
+
+    restarted = IMEXStepper(setup.model, TABLEAUX["RK111"], "stabilized")
+    restarted.stage_multipliers, restarted.multiplier_rates = saved
+    x_restart, _, _ = march(restarted, x_half, ev_half, 6)
+    assert np.array_equal(x_restart, x_full)
+
+    plain = IMEXStepper(setup.model, TABLEAUX["RK111"], "stabilized")
+    plain.stage_multipliers = saved[0].copy()
+    x_plain, _, its_plain = march(plain, x_half, ev_half, 6, rates=False)
+    assert its_extrapolated < its_plain
+    assert np.abs(x_plain - x_full).max() < 1e-10
