@@ -179,35 +179,38 @@ class FFTCounter:
 
 
 def step_timer(data: dict, linear: str, steps: int = 8, probe=None):
-    """(median seconds per IMEX RK111 step attempt, FFT calls per step, setup, the step
-    times, the probe times) from the initial state at dt = 1e-3, after one warm-up step
-    (accepted steps advance the state, rejected ones are timed too; the median keeps one
-    slow step, e.g. the other core's load, from setting the figure). ``probe()``, if
-    given, runs right after every timed step and returns a time measured then, so that a
-    reference (the bare FFTs) is measured under the same machine load as its step."""
+    """(median seconds per IMEX RK111 step attempt, mean FFT calls per step, setup, the
+    step times, the FFT calls of each step, the probe times) from the initial state at
+    dt = 1e-3, after one warm-up step (accepted steps advance the state, rejected ones are
+    timed too; the median keeps one slow step, e.g. the other core's load, from setting
+    the figure). ``probe()``, if given, runs right after every timed step and returns a
+    time measured then, so that a reference (the bare FFTs) is measured under the same
+    machine load as its step."""
     setup = build(scene_from_dict(data))
     stepper = IMEXStepper(setup.model, TABLEAUX["RK111"], linear)
     x, ev = setup.state, setup.model.evaluate(setup.state)
     dt = 1e-3
     stepper.step(x, ev, dt)  # compile and warm caches
-    times, probes = [], []
+    times, counts, probes = [], [], []
     for _ in range(steps):
         with FFTCounter() as counter:
             t0 = time.perf_counter()
             res = stepper.step(x, ev, dt)
             times.append(time.perf_counter() - t0)
+        counts.append(counter.counts)
         if probe is not None:
             probes.append(probe())
         if res.ok:
             x, ev = res.state, res.evaluation
-    ffts = {k: v for k, v in counter.counts.items() if v}
-    return float(np.median(times)), ffts, setup, np.array(times), np.array(probes)
+    ffts = {k: float(np.mean([c[k] for c in counts])) for k in FFTCounter.names
+            if any(c[k] for c in counts)}
+    return float(np.median(times)), ffts, setup, np.array(times), counts, np.array(probes)
 
 
 def three_d_floor(n: int, phases: bool, steps: int = 15) -> dict:
     """Step time against the FFT floor at n^3: after every timed step the bare rfftn and
     irfftn of the same size are timed (median of 3 calls each) and that step's floor is
-    their times the transforms it made; the ratio is the median of step / floor over the
+    their times the transforms that step made; the ratio is the median of step / floor over the
     steps (this machine's speed drifts by 2x within a minute, so the two are measured
     side by side, not minutes apart)."""
     eps = max(0.14, 2.5 * 4.0 / n)
@@ -228,9 +231,10 @@ def three_d_floor(n: int, phases: bool, steps: int = 15) -> dict:
         return (time_per_call(lambda: scipy.fft.rfftn(a), 3, 0),
                 time_per_call(lambda: scipy.fft.irfftn(fa, a.shape), 3, 0))
 
-    seconds, ffts, _, times, probes = step_timer(data, "stabilized", steps, probe)
+    seconds, ffts, _, times, counts, probes = step_timer(data, "stabilized", steps, probe)
     t_r, t_i = np.median(probes, axis=0)
-    floors = ffts.get("rfftn", 0) * probes[:, 0] + ffts.get("irfftn", 0) * probes[:, 1]
+    floors = np.array([c["rfftn"] * p[0] + c["irfftn"] * p[1]
+                       for c, p in zip(counts, probes, strict=True)])
     floor = float(np.median(floors))
     return {"cells": n**3, "fields": 2 if phases else 1, "step_seconds": seconds,
             "ffts_per_step": ffts, "rfftn_seconds": float(t_r), "irfftn_seconds": float(t_i),
@@ -249,7 +253,7 @@ def cost_growth(quick: bool) -> list[dict]:
                                                       round(176 * scale)]})
         data["grid"]["interface_width"] = 0.07 / scale  # >= 2 h at every scale
         for linear in ("jacobian", "stabilized"):
-            seconds, _, setup, _, _ = step_timer(data, linear)
+            seconds, _, setup, *_ = step_timer(data, linear)
             rows.append({"geometry": "axisymmetric", "linear": linear,
                          "cells": int(np.prod(setup.grid.shape)), "step_seconds": seconds})
     for n in ((32, 40) if quick else (32, 40, 48, 64)):
