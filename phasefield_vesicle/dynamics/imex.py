@@ -152,11 +152,13 @@ class IMEXStepper:
         for i in range(1, tab.stages + 1):
             tau = dt * tab.implicit[i, i]
             solve = lin.solver(tau)
-            terms = [(-dt * tab.explicit[i, j], gradients[j]) for j in range(i)
-                     if tab.explicit[i, j]]
+            terms = [(-dt * tab.explicit[i, 0], gradients[0])]  # never empty
+            terms += [(-dt * tab.explicit[i, j], gradients[j]) for j in range(1, i)
+                      if tab.explicit[i, j]]
             terms += [(dt * (tab.explicit[i, j] - tab.implicit[i, j]), lin.apply(increments[j]))
                       for j in range(1, i) if tab.explicit[i, j] != tab.implicit[i, j]]
-            base = solve(_weighted_sum(terms, x0))
+            coefficients, arrays = zip(*terms, strict=True)
+            base = solve(combine(np.array(coefficients), arrays))
             base += x0
             if self._dirs is None or self._dirs.shape != cgrads.shape:
                 self._dirs = np.zeros_like(cgrads)  # the blocks outside _gmask stay zero
@@ -191,19 +193,12 @@ class IMEXStepper:
         return StepResult(True, x, ev, mu, "", its, its <= self.easy_iterations * tab.stages)
 
 
-def _weighted_sum(terms: list, like: np.ndarray) -> np.ndarray:
-    """sum of c a over the (c, a) in terms (zeros shaped like ``like`` if none)."""
-    if not terms:
-        return np.zeros_like(like)
-    (c, a), *rest = terms
-    out = np.multiply(a, c)
-    for c, a in rest:
-        out += c * a
-    return out
-
-
-def combine(coefficients: np.ndarray, arrays: np.ndarray) -> np.ndarray:
-    """sum_c coefficients[c] arrays[c], in one fused pass (np.tensordot copies)."""
+def combine(coefficients: np.ndarray, arrays) -> np.ndarray:
+    """sum_c coefficients[c] arrays[c], in one fused pass (np.tensordot copies); ``arrays``
+    stacked, or a sequence (stacked here, except a single array: no copy)."""
+    if len(arrays) == 1:
+        return np.multiply(arrays[0], coefficients[0])
+    arrays = np.asarray(arrays)
     out = np.empty(arrays.shape[1:])
     kernels.combine(np.asarray(coefficients, dtype=float),
                     np.ascontiguousarray(arrays).reshape(len(arrays), -1), out.reshape(-1))

@@ -201,7 +201,8 @@ class Model:
 
         def solve(b: np.ndarray, tau: float, out: np.ndarray | None = None,
                   fields: np.ndarray | None = None) -> np.ndarray:
-            out = (np.empty_like(b) if fields is None else np.zeros_like(b)) if out is None else out
+            if out is None:
+                out = np.empty_like(b) if fields is None else np.zeros_like(b)
             for f, (sv, bi, oi) in enumerate(zip(solvers, b, out, strict=True)):
                 if fields is None or fields[f]:
                     oi[...] = sv(bi, tau)

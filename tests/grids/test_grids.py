@@ -37,9 +37,8 @@ def test_volume_factors_give_the_cell_volumes(grid):
     view = (*grid.shape, 1, 1)[:3]
     np.testing.assert_allclose((w0[:, None, None] * w1[None, :, None] * w2[None, None, :]),
                                grid.cell_volumes.reshape(view), rtol=1e-15)
-    assert grid.integrate(np.ones(grid.shape)) == pytest.approx(
-        np.prod([2 * 1.5**2 * np.pi / 2 * 3.0] if grid.geometry == "axisymmetric"
-                else [2.0 * 2.5 * 3.0]), rel=1e-12)
+    box = np.pi * 1.5**2 * 3.0 if grid.geometry == "axisymmetric" else 2.0 * 2.5 * 3.0
+    assert grid.integrate(np.ones(grid.shape)) == pytest.approx(box, rel=1e-12)
 
 
 def test_sparse_matrix_equals_kernel(grid):
