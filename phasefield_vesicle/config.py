@@ -101,7 +101,7 @@ class MembraneSection:
         low_open=True,
     )
     bending_modulus: float = key(
-        1.0, doc="k of W = k (H - C)^2 (eq. 12); Helfrich's kappa = 2 k", unit="k", low=0.0,
+        1.0, doc="k of W = k (H - C)^2 (eq. 12); Helfrich's kappa = k / 2", unit="k", low=0.0,
         low_open=True,
     )
     spontaneous_curvature: float = key(

@@ -13,7 +13,7 @@ positive for a sphere with outward normal; a sphere costs 4 pi k for any radius.
 =====================  ===================  =========================
 quantity               this code / source   Helfrich W = kappa/2 (2H - c0)^2 + kappa_G K
 =====================  ===================  =========================
-bending modulus        k                    kappa = 2 k
+bending modulus        k                    kappa = k / 2
 spontaneous curvature  C                    c0 = 2 C
 Gaussian modulus       kG                   kappa_G = kG
 sphere energy          4 pi k               8 pi kappa
@@ -29,6 +29,17 @@ from __future__ import annotations
 import math
 
 SQRT2 = math.sqrt(2.0)
+
+
+def to_helfrich(k: float, spontaneous_curvature: float = 0.0) -> tuple[float, float]:
+    """(kappa, c0) of Helfrich's kappa/2 (2H - c0)^2 for the source's k (H - C)^2:
+    kappa = k / 2, c0 = 2 C (both write the same energy density)."""
+    return 0.5 * k, 2.0 * spontaneous_curvature
+
+
+def from_helfrich(kappa: float, c0: float = 0.0) -> tuple[float, float]:
+    """(k, C) of the source's k (H - C)^2 for Helfrich's kappa/2 (2H - c0)^2."""
+    return 2.0 * kappa, 0.5 * c0
 
 #: E_b = (k c_bend / eps) int g^2 dx  ->  int k (H - C)^2 dA,
 #: because g -> -sqrt(2) (H - C) (1 - phi^2) and int (1 - q^2)^2 dd = (4 sqrt 2 / 3) eps.
