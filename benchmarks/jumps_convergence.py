@@ -3,7 +3,7 @@
 Three two-phase scenes (table SCENES) are relaxed on the cylindrical grid at interface
 widths eps = 0.08, 0.06, 0.045, 0.034 with xi = 1.25 eps and h = eps / 2.7 (eps, xi and
 h refined together, the box following the default margin 0.3 + 8 eps), checked with
-``analysis.jumps.check_result`` (band 3 max(eps, xi)), and every residual, its fit error
+``check.check_result`` (band 3 max(eps, xi)), and every residual, its fit error
 and tolerance is written to ``benchmarks/results/jumps_convergence.csv``. The measured
 order of each condition is the least-squares slope of log |residual| against log w,
 w = max(eps, xi); the figure ``docs/figures/jumps_convergence.png`` shows |residual|
@@ -31,7 +31,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from phasefield_vesicle.analysis.jumps import CONDITIONS, check_result  # noqa: E402
+from phasefield_vesicle.analysis.jumps import CONDITIONS  # noqa: E402
+from phasefield_vesicle.check import check_result  # noqa: E402
 from phasefield_vesicle.config import scene_from_dict  # noqa: E402
 from phasefield_vesicle.io.results import load_result  # noqa: E402
 from phasefield_vesicle.run import run  # noqa: E402

@@ -119,7 +119,7 @@ def cmd_snapshot(args) -> int:
 
 def cmd_check(args) -> int:
     """Jump conditions at the phase boundaries (analysis/jumps.py): 0 if all pass."""
-    from .analysis.jumps import check_result
+    from .check import check_result
     from .io.atomic import _jsonable
 
     report = check_result(args.dir, time=args.time, snapshot=args.snapshot, band=args.band,

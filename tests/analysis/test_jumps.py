@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 
+from phasefield_vesicle import check
 from phasefield_vesicle.analysis import boundary as bd
 from phasefield_vesicle.analysis import jumps
 from phasefield_vesicle.cli import main
@@ -256,7 +257,7 @@ def early_budding(tmp_path_factory):
 def test_early_snapshot_of_a_budding_run_fails(early_budding):
     """The initial cap on a prolate has a smooth H' across the boundary: the normal force
     balance [F_n] = sigma kappa_tau fails decisively (residual well above tolerance)."""
-    report = jumps.check_result(early_budding, snapshot=0)
+    report = check.check_result(early_budding, snapshot=0)
     assert not report.passed
     by = {c.name: c for c in report.boundaries[0].conditions}
     assert by["normal"].status == "FAIL"

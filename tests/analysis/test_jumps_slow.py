@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from phasefield_vesicle import check
 from phasefield_vesicle.analysis import boundary as bd
 from phasefield_vesicle.analysis import jumps
 from phasefield_vesicle.config import scene_from_dict, scene_to_dict
@@ -44,7 +45,7 @@ def _rms(report) -> float:
 
 @pytest.mark.parametrize("name", ["S1", "S2", "S3"])
 def test_phase_field_equilibria_pass_and_residuals_fall(runs, name):
-    coarse, fine = (jumps.check_result(jc.relax(name, eps, runs)[0]) for eps in (0.06, 0.045))
+    coarse, fine = (check.check_result(jc.relax(name, eps, runs)[0]) for eps in (0.06, 0.045))
     assert fine.passed
     assert _rms(fine) < _rms(coarse)
 
@@ -54,7 +55,7 @@ def test_gaussian_modulus_equilibrium_residuals_fall(runs):
     force balance passes at eps = 0.045; the conormal residual falls at first order
     (0.143, 0.105, 0.073 at eps 0.08, 0.06, 0.045) but its tolerance, set by the fit
     errors, falls faster (docs/two-phase.md)."""
-    coarse, fine = (jumps.check_result(jc.relax("S4", eps, runs)[0]) for eps in (0.06, 0.045))
+    coarse, fine = (check.check_result(jc.relax("S4", eps, runs)[0]) for eps in (0.06, 0.045))
     assert _rms(fine) < _rms(coarse)
     status = {c.name: c.passed for c in fine.boundaries[0].conditions}
     assert all(ok for name, ok in status.items() if name != "conormal")
@@ -69,10 +70,10 @@ def test_budding_run_fails_early_and_not_at_equilibrium(runs):
     out = runs / "budding"
     summary = run(_budding_scene(0.045), out)
     assert summary["converged"]
-    final = {c.name: c for c in jumps.check_result(out).boundaries[0].conditions}
+    final = {c.name: c for c in check.check_result(out).boundaries[0].conditions}
     assert all(c.status == "pass" for n, c in final.items() if n != "normal")
     assert final["normal"].status in ("pass", "unresolved")
-    early = jumps.check_result(out, snapshot=0)
+    early = check.check_result(out, snapshot=0)
     assert not early.passed
     assert any(c.status == "FAIL" for c in early.boundaries[0].conditions)
 
@@ -88,10 +89,10 @@ def test_revolved_cylindrical_equilibrium_gives_the_same_residuals_in_3d(runs):
     n, nz = int(2 * 1.25 / h), int(2 * float(grid.z[-1]) / h)
     g3 = CartesianBackend((n, n, nz), (n * h, n * h, nz * h))
     state3 = bd.revolve(grid, res.final_state, g3)
-    row = jumps._series_row(res, int(res.checkpoint["step"]))
+    row = check._series_row(res, int(res.checkpoint["step"]))
     kw = dict(eps=0.06, tension=row["tension"], phases=scene.phases,
               phase_area_multiplier=row["multiplier_phase_area"])  # fmt: skip
-    r2 = jumps.check_result(out)
+    r2 = check.check_result(out)
     r3 = jumps.check_phase_field(g3, state3, points=12, **kw)
     assert r3.passed
     c3 = {c.name: c for c in r3.boundaries[0].conditions}
@@ -118,7 +119,7 @@ def test_3d_run_of_an_axisymmetric_scene_matches_the_cylindrical_run(runs):
     assert s3["converged"] or s3["rate"] < 1e-5
     assert s3["constraint_drift"] < 1e-6
     assert abs(s3["energy"] / s2["energy"] - 1) < 0.02
-    r2, r3 = jumps.check_result(out2), jumps.check_result(out3, points=12)
+    r2, r3 = check.check_result(out2), check.check_result(out3, points=12)
     c3 = {c.name: c for c in r3.boundaries[0].conditions}
     for c in r2.boundaries[0].conditions:
         assert abs(c3[c.name].mean - abs(c.residual)) <= c.error + c3[c.name].error

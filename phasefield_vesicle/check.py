@@ -1,0 +1,138 @@
+"""``phasefield-vesicle check DIR``: a stored result checked against the jump conditions.
+
+The directory-level part of the check: it reads a result (phase-field or sharp), picks
+the state, the scene's materials and the multipliers recorded with that state, and hands
+fields and surfaces to :mod:`phasefield_vesicle.analysis.jumps` (eq. 52-54).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .analysis.jumps import JumpReport, check_phase_field, check_sharp
+
+
+def check_result(
+    directory,
+    *,
+    time: float | None = None,
+    snapshot: int | None = None,
+    band: float | None = None,
+    points: int = 24,
+) -> JumpReport:
+    """Check a stored result (phase-field or sharp) at its final state, the snapshot
+    ``snapshot`` (index; negative counts from the end) or the stored time nearest
+    ``time``. Sharp results: ``snapshot`` selects a continuation point.
+
+    Raises :class:`~phasefield_vesicle.errors.ResultError` for unreadable results and
+    :class:`~phasefield_vesicle.errors.UsageError` for a selection that does not exist.
+    """
+    from .errors import ResultError, UsageError
+    from .io.results import load_result
+
+    directory = Path(directory)
+    if time is not None and snapshot is not None:
+        raise UsageError("give --time or --snapshot, not both")
+    res = load_result(directory)
+    model = res.attrs.get("model")
+    if model == "sharp":
+        return _check_sharp_result(directory, res, time, snapshot, band)
+    from .config import scene_from_text
+    from .grids import make_grid
+
+    scene = scene_from_text(res.attrs["scene_toml"], str(res.path))
+    grid = make_grid(res.attrs.get("geometry", scene.scene.geometry),
+                     tuple(res.grid["cells"]), tuple(res.grid["box"]))  # fmt: skip
+    steps = np.asarray(res.snapshot_step)
+    if time is None and snapshot is None:
+        if res.checkpoint is None:
+            raise ResultError(f"{res.path}: holds no final state")
+        state = np.asarray(res.checkpoint["state"], float)
+        step = int(res.checkpoint["step"])
+        label = f"final state (step {step}, t = {float(res.checkpoint['t']):.6g})"
+    else:
+        if res.snapshots is None or len(steps) == 0:
+            raise UsageError(f"{res.path}: holds no snapshots")
+        if snapshot is not None:
+            n = len(steps)
+            if not -n <= snapshot < n:
+                raise UsageError(f"snapshot {snapshot} does not exist (0 .. {n - 1})")
+            i = snapshot % n
+        else:
+            i = int(np.argmin(np.abs(np.asarray(res.snapshot_t) - time)))
+        state = np.asarray(res.snapshots[i], float)
+        step = int(steps[i])
+        label = f"snapshot {i} (step {step}, t = {float(res.snapshot_t[i]):.6g})"
+    row = _series_row(res, step)
+    phases = scene.phases
+    report = check_phase_field(
+        grid, state, eps=scene.grid.interface_width, tension=row["tension"], phases=phases,
+        membrane=(scene.membrane.bending_modulus, scene.membrane.spontaneous_curvature),
+        phase_area_multiplier=row.get("multiplier_phase_area", 0.0), band=band,
+        source=str(directory), state_label=label, points=points,
+    )  # fmt: skip
+    report.settings["multipliers"] = {k: row[k] for k in row if k != "step"}
+    converged = res.summary.get("stop_reason") if step == _final_step(res) else None
+    if converged is not None:
+        report.settings["stop_reason"] = converged
+    return report
+
+
+def _final_step(res) -> int | None:
+    return None if res.checkpoint is None else int(res.checkpoint["step"])
+
+
+def _series_row(res, step: int) -> dict[str, float]:
+    """tension, pressure and the other multipliers recorded at an accepted step."""
+    from .errors import ResultError
+
+    s = res.series
+    if "step" not in s or "tension" not in s:
+        raise ResultError(f"{res.path}: no multiplier series (tension) to check with")
+    idx = np.nonzero(np.asarray(s["step"]) == step)[0]
+    if len(idx) == 0:
+        raise ResultError(f"{res.path}: no recorded multipliers at step {step}")
+    i = int(idx[-1])
+    keys = ["tension", "pressure"] + [k for k in s if k.startswith("multiplier_")]
+    return {"step": step, **{k: float(np.asarray(s[k])[i]) for k in keys if k in s}}
+
+
+def _check_sharp_result(directory, res, time, snapshot, band) -> JumpReport:
+    from .config import scene_from_text
+    from .errors import UsageError
+    from .sharp.scene import case_of
+    from .sharp.scene import load_result as load_sharp
+
+    if time is not None:
+        raise UsageError("a sharp result has no time axis; use --snapshot N for a "
+                         "continuation point")  # fmt: skip
+    data = load_sharp(directory)
+    scene = scene_from_text(res.attrs["scene_toml"], str(res.path))
+    case = case_of(scene)
+    if case not in ("closed", "two-phase"):
+        raise UsageError(f"the jump check covers closed and two-phase sharp results, not "
+                         f"case '{case}'")  # fmt: skip
+    if snapshot is None:
+        mer, label = data["final"], "final solution"
+    else:
+        pts = data["points"]
+        if not pts:
+            raise UsageError("this sharp result has no continuation points")
+        n = len(pts)
+        if not -n <= snapshot < n:
+            raise UsageError(f"continuation point {snapshot} does not exist (0 .. {n - 1})")
+        mer, label = pts[snapshot % n], f"continuation point {snapshot % n}"
+    fig = mer["figures"]
+    if case == "two-phase":
+        ph = scene.phases
+        mats = tuple((float(ph.bending_modulus[i]), float(ph.spontaneous_curvature[i]),
+                      float(ph.gaussian_modulus[i])) for i in (0, 1))  # fmt: skip
+        sigma = float(fig.get("line_tension", ph.line_tension))
+    else:
+        m = scene.membrane
+        mats = ((m.bending_modulus, m.spontaneous_curvature, 0.0),) * 2
+        sigma = 0.0
+    return check_sharp(mer, mats, sigma, source=str(directory), state=label,
+                       band=0.0 if band is None else band)  # fmt: skip
