@@ -57,7 +57,7 @@ def phase_field_scan(sigmas, eps, xi):
         t0 = time.perf_counter()
         s, state = run(scene, state=state, return_state=True)
         rows.append({"model": "phase-field", "eps": eps, "xi": xi, "sigma": sig,
-                     "energy": s["energy"], "energy_sharp": s["energy_sharp"],
+                     "energy": s["energy_diffuse"], "energy_sharp": s["energy"],
                      "boundary_radius": s["boundary_radius"],
                      "neck_radius": s["neck_radius"] or np.nan, "steps": s["steps"],
                      "stop_reason": s["stop_reason"], "wall": time.perf_counter() - t0})

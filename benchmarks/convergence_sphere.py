@@ -33,8 +33,8 @@ def sphere(eps: float, ratio: float) -> dict:
     })
     s = run(scene)
     return {"eps": eps, "eps_over_h": ratio, "h": h, "cells": f"{n}x{2 * n}",
-            "energy_over_4pi": s["energy"] / (4 * math.pi),
-            "error": abs(s["energy"] / (4 * math.pi) - 1), "steps": s["steps"],
+            "energy_over_4pi": s["energy_diffuse"] / (4 * math.pi),
+            "error": abs(s["energy_diffuse"] / (4 * math.pi) - 1), "steps": s["steps"],
             "wall_seconds": s["wall_seconds"]}
 
 

@@ -73,13 +73,13 @@ def measure(point) -> list[dict]:
         scene, s, state = phase_field(v, f, sigma, eps, kg, c)
         dmax, dmean = phase_field_meridian_distance(scene, state, sol)
         rows.append({**dict(zip(KEYS, point, strict=True)), "eps": eps,
-                     "energy_sharp_ref": sol.energy, "energy_sharp": s["energy_sharp"],
-                     "energy_diffuse": s["energy"],
+                     "energy_sharp_ref": sol.energy, "energy_sharp": s["energy"],
+                     "energy_diffuse": s["energy_diffuse"],
                      "boundary_radius_ref": sol.boundary_radius,
                      "boundary_radius": s["boundary_radius"],
                      "distance_max": dmax, "distance_mean": dmean,
                      "energy_gaussian_ref": sol.parts["gaussian"],
-                     "energy_gaussian": s.get("energy_gaussian_sharp", 0.0),
+                     "energy_gaussian": s["energy_parts"].get("gaussian", 0.0),
                      "steps": s["steps"], "wall_seconds": s["wall_seconds"]})
         print(rows[-1], flush=True)
     return rows
@@ -92,7 +92,7 @@ def xi_study() -> None:
     print("| xi / eps | xi | Gaussian energy (phi = 0) | sharp | error |\n|---|---|---|---|---|")
     for ratio in (1.25, 0.82):
         s = phase_field(v, f, sigma, 0.1, kg, c, ratio)[1]
-        e = s["energy_gaussian_sharp"]
+        e = s["energy_parts"]["gaussian"]
         print(f"| {ratio} | {0.1 * ratio:.3f} | {e:.4f} | {ref:.4f} | {abs(e / ref - 1):.2e} |")
 
 

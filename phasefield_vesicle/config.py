@@ -178,12 +178,20 @@ class PhasesSection:
 class GridSection:
     """``[grid]``: discretization of the phase field."""
 
-    cells: tuple[int, ...] = key(
-        (64, 160),
-        doc="cells per axis: [n_r, n_z] (axisymmetric) or [n_x, n_y, n_z] (3d)",
+    cells: tuple[int, ...] | None = key(
+        None,
+        doc="cells per axis: [n_r, n_z] (axisymmetric) or [n_x, n_y, n_z] (3d); default: "
+        "derived from the box and the narrower interface width at width_in_cells",
         low=4,
         high=4096,
         length=(2, 3),
+    )
+    width_in_cells: float = key(
+        2.5,
+        doc="min(epsilon, xi) / h of the derived grid when cells is omitted (2.5: the "
+        "sphere's diffuse energy within 1 %, docs/numerics.md)",
+        low=2.0,
+        high=20.0,
     )
     interface_width: float = key(
         0.06,
@@ -570,7 +578,7 @@ def _check_consistency(scene: Scene) -> None:
     """Cross-key checks that a single key's range cannot express."""
     src, m, g = scene.source, scene.membrane, scene.grid
     ndim = 2 if scene.scene.geometry == "axisymmetric" else 3
-    if len(g.cells) != ndim:
+    if g.cells is not None and len(g.cells) != ndim:
         raise ConfigError(
             src, "grid.cells", f"{scene.scene.geometry} geometry needs {ndim} entries"
         )
@@ -622,10 +630,6 @@ def _check_consistency(scene: Scene) -> None:
                 src, "membrane.aspect_ratio",
                 f"a {m.initial} spheroid needs aspect_ratio "
                 f"{'> 1' if m.initial == 'prolate' else '< 1'}",
-            )
-        if m.reduced_volume is not None and m.reduced_volume >= 1.0:
-            raise ConfigError(
-                src, "membrane.reduced_volume", f"a {m.initial} start needs v < 1; allowed (0, 1)"
             )
         if m.reduced_volume is not None and m.aspect_ratio is None:
             from .shapes import spheroid_reduced_volume

@@ -66,7 +66,7 @@ class Progress:
         elapsed = now - self.start
         eta = f"{elapsed * (1 - frac) / frac:.0f} s" if frac > 0.02 else "--"
         line = (
-            f"\r  {100 * frac:5.1f}%  step {step}  t = {t:.4g}  E = {energy:.6f} k  "
+            f"\r  {100 * frac:5.1f}%  step {step}  t = {t:.4g}  E_diffuse = {energy:.6f}  "
             f"rate = {rate:.2e}  elapsed {elapsed:.0f} s  ETA {eta}   "
         )
         self.stream.write(line)
@@ -204,14 +204,20 @@ class Recorder:
 
 def make_summary(setup: Setup, last: dict, reason: str, wall: float, drift: float,
                  extra: dict) -> dict:
+    """The run's figures (docs/summary.md lists every key). ``energy`` is the energy of the
+    phi = 0 surface, the estimate of the sharp-limit energy; ``energy_diffuse`` is the
+    functional the flow decreases."""
     scene, row = setup.scene, last["row"]
+    sharp = sharp_summary(setup, last["state"])
     summary = {
         "scene": scene.name,
         "model": scene.scene.model,
         "geometry": scene.scene.geometry,
         "stepper": scene.dynamics.stepper,
-        "energy": row["energy"],
-        "energy_parts": {k[7:]: v for k, v in row.items() if k.startswith("energy_")},
+        "energy": sharp.pop("energy"),
+        "energy_parts": sharp.pop("energy_parts"),
+        "energy_diffuse": row["energy"],
+        "energy_parts_diffuse": {k[7:]: v for k, v in row.items() if k.startswith("energy_")},
         "reduced_volume_target": setup.reduced_volume,
         "area_diffuse": row["area"],
         "volume_diffuse": row["volume"],
@@ -228,18 +234,25 @@ def make_summary(setup: Setup, last: dict, reason: str, wall: float, drift: floa
         "stop_reason": reason,
         **extra,
     }
-    summary.update(sharp_summary(setup, last["state"]))
+    summary.update(sharp)
     return summary
 
 
+#: a neck narrower than this many interface widths eps is not resolved by the phase
+#: field: delta_eps falls below 1 % of its peak only 2.6 eps from the membrane, so the
+#: layers of the neck's two sides overlap across the axis below r = 2.6 eps, and the
+#: neck's own curvature radius r must stay several eps (docs/summary.md)
+NECK_WIDTHS = 4.0
+
+
 def sharp_summary(setup: Setup, state: np.ndarray) -> dict:
-    """Area, volume, reduced volume and energy of the phi = 0 surface (and, with two
-    phases, the domain boundaries on it: fraction, boundary radius, line length)."""
+    """Energy (and its parts), area, volume, reduced volume of the phi = 0 surface (and,
+    with two phases, the domain boundaries on it: fraction, boundary radius, line length),
+    the neck radius and whether the phase field resolves it."""
     from .analysis import surface
     from .analysis.phases import measure_phases
 
     scene, grid = setup.scene, setup.grid
-    out = {}
     if scene.phases is None:
         measure = (surface.measure_axisymmetric if grid.geometry == "axisymmetric"
                    else surface.measure_3d)
@@ -247,19 +260,24 @@ def sharp_summary(setup: Setup, state: np.ndarray) -> dict:
         c = bending.c.reshape(grid.shape) if np.ptp(bending.c) else float(bending.c[0])
         m = measure(grid, state[0], bending_modulus=scene.membrane.bending_modulus,
                     spontaneous_curvature=c)
-        out["energy_sharp"] = m.bending_energy
+        out, parts = {}, {"bending": m.bending_energy}
     else:
         m, out = measure_phases(grid, state, scene.phases, scene.grid.interface_width)
-        out["energy_bending_sharp"] = m.bending_energy
-        out["energy_sharp"] = (m.bending_energy + out["energy_line_sharp"]
-                               + out.get("energy_gaussian_sharp", 0.0))
+        parts = {"bending": m.bending_energy, "line": out.pop("energy_line")}
+        if "energy_gaussian" in out:
+            parts["gaussian"] = out.pop("energy_gaussian")
+    neck = m.neck_radius
+    resolvable = NECK_WIDTHS * scene.grid.interface_width
     return {
+        "energy": float(sum(parts.values())),
+        "energy_parts": parts,
         **out,
         "area": m.area,
         "volume": m.volume,
         "reduced_volume": m.reduced_volume,
         "components": m.components,
-        "neck_radius": m.neck_radius,
+        "neck_radius": neck,
+        "neck_resolved": None if neck is None else bool(neck >= resolvable),
     }
 
 

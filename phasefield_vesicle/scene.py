@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from .config import Scene
+from .config import GridSection, Scene
 from .errors import ConfigError
 from .grids import GridBackend, make_grid
 from .model import AreaConstraint, BendingTerm, Model, VolumeConstraint
@@ -29,18 +30,72 @@ class Setup:
     reduced_volume: float  # of the sharp initial shape
 
 
-def default_box(scene: Scene, meridian: np.ndarray) -> tuple[float, ...]:
-    """The initial shape's extent plus 0.3 R0 + 8 eps on every side, stretched so the
-    cells are cubes (h equal on every axis)."""
-    margin = 0.3 + 8.0 * scene.grid.interface_width
+#: the least interface width in grid spacings a scene may ask for
+MIN_WIDTH_IN_CELLS = 2.0
+
+
+def shape_extent(scene: Scene, meridian: np.ndarray) -> tuple[float, ...]:
+    """Per axis, the length the box needs: the initial shape's extent plus a margin of
+    0.3 R0 + 8 eps on every side against the walls of the cylindrical grid, 0.3 R0 +
+    3 eps in the periodic box, where the margins keep the periodic images 6 eps apart
+    ([r_max, z_length] or [L_x, L_y, L_z])."""
+    widths = 8.0 if scene.scene.geometry == "axisymmetric" else 3.0
+    margin = 0.3 + widths * scene.grid.interface_width
     r_max = float(meridian[:, 0].max()) + margin
     z_len = float(np.ptp(meridian[:, 1])) + 2 * margin
-    cells = scene.grid.cells
     if scene.scene.geometry == "axisymmetric":
-        h = max(r_max / cells[0], z_len / cells[1])
-        return (cells[0] * h, cells[1] * h)
-    h = max(2 * r_max / cells[0], 2 * r_max / cells[1], z_len / cells[2])
+        return (r_max, z_len)
+    return (2 * r_max, 2 * r_max, z_len)
+
+
+def narrowest_width(scene: Scene) -> float:
+    """min(eps, xi): the width the grid spacing must resolve."""
+    eps = scene.grid.interface_width
+    return min(eps, scene.phases.interface_width) if scene.phases is not None else eps
+
+
+def default_box(scene: Scene, meridian: np.ndarray,
+                cells: tuple[int, ...] | None = None) -> tuple[float, ...]:
+    """The shape's extent (:func:`shape_extent`) stretched so that the cells of
+    ``cells`` (default: the scene's) are cubes (h equal on every axis)."""
+    cells = cells or scene.grid.cells
+    ext = shape_extent(scene, meridian)
+    h = max(e / n for e, n in zip(ext, cells, strict=True))
     return tuple(n * h for n in cells)
+
+
+def derived_cells(scene: Scene, box: tuple[float, ...] | None, meridian: np.ndarray,
+                  width_in_cells: float) -> tuple[int, ...]:
+    """The fewest cells (FFT-friendly counts) with min(eps, xi) / h >= ``width_in_cells``
+    in ``box`` (None: the shape's extent, then stretched to cubes)."""
+    from scipy.fft import next_fast_len
+
+    h = narrowest_width(scene) / width_in_cells
+    lengths = box if box is not None else shape_extent(scene, meridian)
+    return tuple(next_fast_len(max(4, math.ceil(b / h - 1e-9)), real=True) for b in lengths)
+
+
+def grid_layout(scene: Scene, meridian: np.ndarray) -> tuple[tuple[int, ...], tuple[float, ...]]:
+    """(cells, box) of a scene: as given, or derived (:func:`derived_cells`, docs/configs.md).
+
+    Raises ConfigError naming the smallest cells that pass when the given ones leave an
+    interface width below MIN_WIDTH_IN_CELLS spacings."""
+    g = scene.grid
+    cells = g.cells or derived_cells(scene, g.box, meridian, g.width_in_cells)
+    box = tuple(g.box) if g.box is not None else default_box(scene, meridian, cells)
+    h = max(b / n for b, n in zip(box, cells, strict=True))
+    width = narrowest_width(scene)
+    if width < MIN_WIDTH_IN_CELLS * h - 1e-12:
+        which = "grid.interface_width" if width == g.interface_width else "phases.interface_width"
+        least = derived_cells(scene, g.box, meridian, MIN_WIDTH_IN_CELLS)
+        good = derived_cells(scene, g.box, meridian, GridSection().width_in_cells)
+        raise ConfigError(
+            scene.source, which,
+            f"{width:g} is below two grid spacings (2 h = {2 * h:.4g}); grid.cells = "
+            f"{list(least)} or more pass ({list(good)} for 1 % accuracy), or omit "
+            "grid.cells to derive it",
+        )
+    return tuple(cells), box
 
 
 def phase_field(dist: np.ndarray, eps: float) -> np.ndarray:
@@ -52,16 +107,9 @@ def build(scene: Scene) -> Setup:
     """Build grid, model and initial state of a phase-field scene."""
     m, g = scene.membrane, scene.grid
     meridian, v0 = initial_meridian(m.initial, m.reduced_volume, m.aspect_ratio)
-    box = g.box or default_box(scene, meridian)
-    grid = make_grid(scene.scene.geometry, g.cells, box)
+    cells, box = grid_layout(scene, meridian)
+    grid = make_grid(scene.scene.geometry, cells, box)
     eps = g.interface_width
-    h = float(grid.spacing.max())
-    if eps < 2.0 * h - 1e-12:
-        raise ConfigError(
-            scene.source, "grid.interface_width",
-            f"{eps:g} is below two grid spacings (2 h = {2 * h:.4g}); refine grid.cells or "
-            "widen the interface",
-        )
     half = np.asarray(box) / 2
     extent = (meridian[:, 0].max(), np.abs(meridian[:, 1]).max())
     fits = (
@@ -152,12 +200,6 @@ def initial_composition(scene: Scene, grid: GridBackend, arc: np.ndarray,
 def _two_phase(scene, grid, phi, arc, meridian, rho, z):
     """State (phi, u) and the model with composition, line tension, phase area."""
     p, eps = scene.phases, scene.grid.interface_width
-    h = float(grid.spacing.max())
-    if p.interface_width < 2.0 * h - 1e-12:
-        raise ConfigError(
-            scene.source, "phases.interface_width",
-            f"{p.interface_width:g} is below two grid spacings (2 h = {2 * h:.4g})",
-        )
     u = initial_composition(scene, grid, arc, meridian, rho, z)
     moduli = (tuple(p.bending_modulus), tuple(p.spontaneous_curvature))
     bending = BendingTerm(eps, moduli[0][1], moduli[1][1], phi.size, phases=moduli)

@@ -64,3 +64,13 @@ AREA_MOMENT = (math.pi**2 - 6.0) / 6.0
 #: (closed form: the first moment of (1 + tanh t)/2 - Theta(t) is -pi^2/24.)
 VOLUME_A = math.pi**2 / 8.0
 VOLUME_B = -5.0 * (math.pi**2 / 8.0 - 0.75)
+
+#: The phase area A_A = int delta~_eps(phi) psi(u) dx with the membrane weight
+#: delta~ = delta_eps(phi) (a + b phi^2): int sech^4 t (a + b tanh^2 t) dt = 4/3 (unit
+#: weight across the profile) and int t^2 sech^4 t (a + b tanh^2 t) dt = 0 (no second
+#: moment), so int delta~ f dx - int_Gamma f dA = O(eps^4) instead of the
+#: 0.645 eps^2 int f K dA of delta_eps, which is not a topological constant on a domain.
+#: The first condition gives b = 5 (1 - a) (int sech^4 tanh^2 = 4/15), the second
+#: a = pi^2 / 6.
+PHASE_DELTA_A = math.pi**2 / 6.0
+PHASE_DELTA_B = 5.0 * (1.0 - math.pi**2 / 6.0)

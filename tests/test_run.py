@@ -57,8 +57,8 @@ def test_prolate_matches_the_sharp_solver(scene_factory):
     reference = solve_closed(0.9, "prolate").energy
     s = run(_prolate(scene_factory, 0.06))
     assert s["converged"]
+    assert s["energy_diffuse"] == pytest.approx(reference, rel=0.02)
     assert s["energy"] == pytest.approx(reference, rel=0.02)
-    assert s["energy_sharp"] == pytest.approx(reference, rel=0.02)
     assert s["reduced_volume"] == pytest.approx(0.9, abs=2e-3)
 
 
@@ -75,8 +75,8 @@ def test_3d_prolate_agrees_with_the_cylindrical_run(scene_factory):
     s3 = run(scene_factory("3d", cells, eps=eps, initial="prolate", v=0.9, grid={"box": box},
                            dynamics={"tolerance": 1e-6, "dt_max": 1.0, "max_steps": 6000}))
     assert s3["converged"] and cyl["converged"]
+    assert s3["energy_diffuse"] == pytest.approx(cyl["energy_diffuse"], rel=0.02)
     assert s3["energy"] == pytest.approx(cyl["energy"], rel=0.02)
-    assert s3["energy_sharp"] == pytest.approx(cyl["energy_sharp"], rel=0.02)
     assert s3["constraint_drift"] < 1e-6
 
 

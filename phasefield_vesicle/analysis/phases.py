@@ -61,7 +61,7 @@ def measure_phases(grid, state: np.ndarray, phases, eps: float) -> tuple[Surface
         extra = {"boundary_radius": float(radii[0]) if len(radii) else None,
                  "boundary_radii": radii.tolist()}
         if phases.gaussian_modulus[0] != phases.gaussian_modulus[1]:
-            extra["energy_gaussian_sharp"] = gaussian_energy(m, us, tuple(phases.gaussian_modulus))
+            extra["energy_gaussian"] = gaussian_energy(m, us, tuple(phases.gaussian_modulus))
     else:
         m = measure_3d(grid, state[0], bending_modulus=k, spontaneous_curvature=c)
         uv = sample_on_surface(grid, u, m.vertices)
@@ -69,7 +69,7 @@ def measure_phases(grid, state: np.ndarray, phases, eps: float) -> tuple[Surface
         length = isoline_length(m.vertices, m.faces, uv)
         extra = {}
     return m, {"fraction": fraction, "line_length": length,
-               "energy_line_sharp": phases.line_tension * length, **extra}
+               "energy_line": phases.line_tension * length, **extra}
 
 
 def neck_radius_estimate(grid, phi: np.ndarray) -> float | None:

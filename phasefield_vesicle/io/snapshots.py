@@ -126,19 +126,19 @@ def brief_overrides(scene: Scene, steps: int = STEPS) -> list[str]:
     """
     if scene.scene.model == "sharp":
         return []
-    from ..scene import default_box
+    from ..scene import grid_layout
     from ..shapes import initial_meridian
 
     g, m = scene.grid, scene.membrane
     target = AXISYMMETRIC_CELLS if scene.scene.geometry == "axisymmetric" else CARTESIAN_CELLS
     meridian, _ = initial_meridian(m.initial, m.reduced_volume, m.aspect_ratio)
-    own_box = tuple(g.box) if g.box is not None else default_box(scene, meridian)
+    full_cells, own_box = grid_layout(scene, meridian)
     tail = [f"dynamics.max_steps={min(int(steps), scene.dynamics.max_steps)}",
             "output.progress=false"]
     last = None
     for factor in (1.0, 1.25, 1.5, 1.75, 2.0, 2.5, 3.0, 4.0, 6.0, 8.0, math.inf):
-        scale = min(1.0, factor * target / max(g.cells))
-        cells = tuple(max(8, round(n * scale)) for n in g.cells)
+        scale = min(1.0, factor * target / max(full_cells))
+        cells = tuple(max(8, round(n * scale)) for n in full_cells)
         if cells == last:
             continue
         last = cells

@@ -25,10 +25,9 @@ from __future__ import annotations
 import numpy as np
 from scipy import sparse
 
-from ..units import AREA_CONSTANT, VOLUME_A, VOLUME_B
+from ..units import AREA_CONSTANT, DELTA_CONSTANT, PHASE_DELTA_A, PHASE_DELTA_B, VOLUME_A, VOLUME_B
 from . import kernels
 from .base import Workspace
-from .composition import surface_delta
 
 
 class AreaConstraint:
@@ -65,10 +64,7 @@ class VolumeConstraint:
         return self.value(ws)
 
     def hessian(self, ws: Workspace) -> dict:
-        p = ws.phi.ravel()
-        return {(0, 0): sparse.diags(
-            -2 * p * (VOLUME_A + VOLUME_B * p**2) + 2 * VOLUME_B * p * (1 - p**2)
-        )}
+        return {(0, 0): sparse.diags(volume_weight(ws.phi.ravel())[2])}
 
 
 class CentreConstraint:
@@ -97,14 +93,26 @@ class CentreConstraint:
         return self.value(ws)
 
     def hessian(self, ws: Workspace) -> dict:
-        p = ws.phi
-        second = -2 * p * (VOLUME_A + VOLUME_B * p**2) + 2 * VOLUME_B * p * (1 - p**2)
-        x = self.x.reshape([-1 if d == self.axis else 1 for d in range(p.ndim)])
+        second = volume_weight(ws.phi)[2]
+        x = self.x.reshape([-1 if d == self.axis else 1 for d in range(ws.phi.ndim)])
         return {(0, 0): sparse.diags((x * second).ravel())}
 
 
 class PhaseAreaConstraint:
-    """Area of phase A on the diffuse membrane, A_A = int delta_eps(phi) (1 + u)/2 dx.
+    r"""Area of phase A on the diffuse membrane,
+
+    .. math::
+        A_A = \int \tilde\delta_\epsilon(\phi)\,\psi(u)\,dx,\qquad
+        \tilde\delta_\epsilon = \delta_\epsilon(\phi)(a + b\phi^2),
+
+    with the volume's weight psi (units.py) as the indicator of phase A: psi'(+-1) = 0,
+    so a shift of the bulk composition off +-1 (the multiplier tilts the double well by
+    O(mu xi / sigma)) changes A_A only at second order, and the first moment of
+    psi(tanh t) - Theta(t) vanishes, so the diffuse domain boundary adds O(xi^3) instead
+    of O(xi^2) per unit length and curvature. The membrane weight delta~ has no second
+    moment across the profile (units.PHASE_DELTA_A, _B), so the O(eps^2) int_A K dA of
+    delta_eps, which changes as a domain buds, is gone too. A_A is then the area of
+    u > 0 on phi = 0 to O(eps^3, xi^3) (docs/two-phase.md).
 
     Holding it by a multiplier makes the composition flow Allen-Cahn with a global
     Lagrange multiplier (conserved), the choice allowed by issue 4.
@@ -126,7 +134,29 @@ class PhaseAreaConstraint:
         )
 
     def hessian(self, ws: Workspace) -> dict:
-        _, d1, d2 = (x.ravel() for x in surface_delta(ws.phi, self.eps))
-        half = 0.5 * (1 + ws.state[1].ravel())
-        cross = sparse.diags(0.5 * d1)
-        return {(0, 0): sparse.diags(d2 * half), (0, 1): cross, (1, 0): cross}
+        d, d1, d2 = phase_delta(ws.phi.ravel(), self.eps)
+        p, p1, p2 = volume_weight(ws.state[1].ravel())
+        cross = sparse.diags(d1 * p1)
+        return {(0, 0): sparse.diags(d2 * p), (0, 1): cross, (1, 0): cross,
+                (1, 1): sparse.diags(d * p2)}
+
+
+def volume_weight(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """psi(x), psi'(x), psi''(x) of units.py: psi = 1/2 + a (x - x^3/3) + b (x^3/3 - x^5/5)."""
+    x2 = x * x
+    psi = 0.5 + VOLUME_A * (x - x * x2 / 3) + VOLUME_B * (x * x2 / 3 - x * x2 * x2 / 5)
+    return psi, (1 - x2) * (VOLUME_A + VOLUME_B * x2), (
+        -2 * x * (VOLUME_A + VOLUME_B * x2) + 2 * VOLUME_B * x * (1 - x2))
+
+
+def phase_delta(phi: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """delta~(phi) = (c / eps) q^2 g, q = 1 - phi^2, g = a + b phi^2, and its first two
+    derivatives: (c / eps)(-4 phi q g + 2 b phi q^2) and
+    (c / eps)(-4 q g + 8 phi^2 g - 16 b phi^2 q + 2 b q^2)."""
+    c = DELTA_CONSTANT / eps
+    p2 = phi * phi
+    q = 1 - p2
+    g = PHASE_DELTA_A + PHASE_DELTA_B * p2
+    b = PHASE_DELTA_B
+    return (c * q * q * g, c * (-4 * phi * q * g + 2 * b * phi * q * q),
+            c * (-4 * q * g + 8 * p2 * g - 16 * b * p2 * q + 2 * b * q * q))

@@ -10,7 +10,16 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ..units import AREA_CONSTANT, BENDING_CONSTANT, DELTA_CONSTANT, SQRT2, VOLUME_A, VOLUME_B
+from ..units import (
+    AREA_CONSTANT,
+    BENDING_CONSTANT,
+    DELTA_CONSTANT,
+    PHASE_DELTA_A,
+    PHASE_DELTA_B,
+    SQRT2,
+    VOLUME_A,
+    VOLUME_B,
+)
 
 #: the integrals may be summed in any order (so that they vectorize: 6x faster at 64^3,
 #: differences at round-off); NaN and inf keep their meaning (no 'fast' flags beyond these)
@@ -71,12 +80,16 @@ def area_value(phi, lap, w, eps):
 
 @nb.njit(cache=True, fastmath=REDUCE)
 def phase_area_value(phi, u, w, eps):
-    """A_A = sum w delta_eps(phi) (1 + u) / 2 alone (phase_area_value_gradient's value)."""
-    c = 0.5 * DELTA_CONSTANT / eps
+    """A_A = sum w delta~(phi) psi(u) alone (phase_area_value_gradient's value)."""
+    c = DELTA_CONSTANT / eps
     total = 0.0
     for i in range(phi.size):
-        q = 1.0 - phi[i] * phi[i]
-        total += w[i] * c * q * q * (1.0 + u[i])
+        p2 = phi[i] * phi[i]
+        q = 1.0 - p2
+        x = u[i]
+        x2 = x * x
+        psi = 0.5 + VOLUME_A * x * (1.0 - x2 / 3.0) + VOLUME_B * x * x2 * (1.0 / 3.0 - x2 / 5.0)
+        total += w[i] * c * q * q * (PHASE_DELTA_A + PHASE_DELTA_B * p2) * psi
     return total
 
 
@@ -198,17 +211,25 @@ def combine(coefficients, arrays, out):
 
 @nb.njit(cache=True, fastmath=REDUCE)
 def phase_area_value_gradient(phi, u, w, eps, g0, g1):
-    """A_A = sum w delta_eps(phi) (1 + u)/2; g0 = delta' (1 + u)/2, g1 = delta / 2."""
+    """A_A = sum w delta~(phi) psi(u); g0 = delta~'(phi) psi(u), g1 = delta~(phi) psi'(u).
+
+    delta~ = (c / eps) q^2 (a + b phi^2), q = 1 - phi^2 (units.PHASE_DELTA_A, _B);
+    delta~' = (c / eps) 2 phi q (b q - 2 (a + b phi^2)).
+    """
     c = DELTA_CONSTANT / eps
     total = 0.0
     for i in range(phi.size):
         p = phi[i]
-        q = 1.0 - p * p
-        half = 0.5 * (1.0 + u[i])
-        d = c * q * q
-        g0[i] = -4.0 * c * p * q * half
-        g1[i] = 0.5 * d
-        total += w[i] * d * half
+        p2 = p * p
+        q = 1.0 - p2
+        g = PHASE_DELTA_A + PHASE_DELTA_B * p2
+        x = u[i]
+        x2 = x * x
+        psi = 0.5 + VOLUME_A * x * (1.0 - x2 / 3.0) + VOLUME_B * x * x2 * (1.0 / 3.0 - x2 / 5.0)
+        d = c * q * q * g
+        g0[i] = 2.0 * c * p * q * (PHASE_DELTA_B * q - 2.0 * g) * psi
+        g1[i] = d * (1.0 - x2) * (VOLUME_A + VOLUME_B * x2)
+        total += w[i] * d * psi
     return total
 
 

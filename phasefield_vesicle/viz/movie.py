@@ -245,13 +245,13 @@ class MovieFigure:
             ax.text(0.5, 0.5, "no energy series", ha="center", transform=ax.transAxes)
         (self.marker,) = ax.plot([], [], "o", color="C3", ms=6)
         ax.set_xlabel("t / tau", fontsize=8)
-        ax.set_ylabel("E / k", fontsize=8)
+        ax.set_ylabel("E_diffuse", fontsize=8)
         ax.tick_params(labelsize=7)
-        ax.set_title("energy", fontsize=9)
+        ax.set_title("diffuse energy functional", fontsize=9)
 
     def draw(self, frame: Frame) -> None:
         self.suptitle.set_text(f"{self.title}    t = {frame.t:.4g} tau    "
-                               f"E = {frame.energy:.5g} k    (step {frame.step})")
+                               f"E_diffuse = {frame.energy:.5g}    (step {frame.step})")
         if np.isfinite(frame.energy) and (frame.t > 0 or not self.log_t):
             self.marker.set_data([frame.t], [frame.energy])
         else:

@@ -76,7 +76,7 @@ def energy_axes(ax, result: Result) -> None:
     keep = t > 0
     ax.semilogx(t[keep], e[keep], "C0.-", ms=3, label="E (diffuse)")
     ax.set_xlabel("t / tau")
-    ax.set_ylabel("E / k")
+    ax.set_ylabel("E_diffuse")
     rate = s.get("rate")
     if rate is not None:
         twin = ax.twinx()
@@ -126,7 +126,7 @@ def plot_result(directory: str | Path, out: str | Path | None = None) -> Path:
     out = Path(out) if out else directory / "shape.png"
     state = result.final_state
     summ = result.summary
-    title = f"{summ.get('scene', '')}  E = {summ.get('energy', float('nan')):.4f} k"
+    title = f"{summ.get('scene', '')}  E(phi = 0) = {summ.get('energy', float('nan')):.4f}"
     if "reduced_volume" in summ:
         title += f", v = {summ['reduced_volume']:.4f}"
     fig = plt.figure(figsize=(10, 5))

@@ -75,7 +75,7 @@ def test_explicit_evolves_both_fields_of_a_two_phase_scene(scene_factory):
     setup = build(scene)
     e0 = setup.model.evaluate(setup.state).energy
     summary, state = run(scene, return_state=True)
-    assert summary["steps"] == 400 and summary["energy"] < e0
+    assert summary["steps"] == 400 and summary["energy_diffuse"] < e0
     assert summary["constraint_drift"] < 1e-8
     assert not np.allclose(state[1], setup.state[1])
 

@@ -139,12 +139,12 @@ def test_equilibrium_follows_the_sharp_solver_with_a_gaussian_modulus_difference
     pf = {kg: phase_field(kg) for kg in (0.0, -0.5)}
     sharp = {kg: solve_two_phase(0.9, 0.3, 2.0, gaussian_modulus=(kg, 0.0)) for kg in pf}
     assert all(s["converged"] for s in pf.values())
-    d_energy = pf[-0.5]["energy_sharp"] - pf[0.0]["energy_sharp"]
+    d_energy = pf[-0.5]["energy"] - pf[0.0]["energy"]
     d_radius = pf[-0.5]["boundary_radius"] - pf[0.0]["boundary_radius"]
     ref_energy = sharp[-0.5].energy - sharp[0.0].energy
     ref_radius = sharp[-0.5].boundary_radius - sharp[0.0].boundary_radius
     assert d_energy == pytest.approx(ref_energy, rel=0.1)
     assert d_radius == pytest.approx(ref_radius, rel=0.15)
-    gaussian = pf[-0.5]["energy_gaussian_sharp"]
+    gaussian = pf[-0.5]["energy_parts"]["gaussian"]
     assert gaussian == pytest.approx(sharp[-0.5].parts["gaussian"], rel=0.1)
-    assert pf[-0.5]["energy_parts"]["gaussian"] == pytest.approx(gaussian, rel=0.01)
+    assert pf[-0.5]["energy_parts_diffuse"]["gaussian"] == pytest.approx(gaussian, rel=0.01)

@@ -124,3 +124,60 @@ def test_volume_moments_and_gradients_match_direct_sums(geometry):
     out = np.empty_like(phi)
     ws.psi_derivative(out)
     np.testing.assert_allclose(out, dpsi, rtol=1e-14, atol=1e-15)
+
+
+def _phase_area(setup):
+    names = [c.name for c in setup.model.constraints]
+    return setup.model.targets[names.index("phase_area")]
+
+
+def test_phase_weight_constants_have_unit_mass_and_no_second_moment():
+    from phasefield_vesicle.units import PHASE_DELTA_A, PHASE_DELTA_B
+
+    t = np.linspace(-30, 30, 600001)
+    w = np.cosh(t) ** -4 * (PHASE_DELTA_A + PHASE_DELTA_B * np.tanh(t) ** 2)
+    assert np.trapezoid(w, t) == pytest.approx(4 / 3, rel=1e-10)
+    assert abs(np.trapezoid(t**2 * w, t)) < 1e-10
+
+
+@pytest.mark.parametrize("fraction", [0.1, 0.3])
+def test_phase_area_of_a_cap_is_the_sharp_cap_area(scene_factory, fraction):
+    """A_A of a tanh cap (xi along the sphere, eps across it) against the exact cap area
+    4 pi f: the corrected functional's model error is O(eps^3, xi^3), so at fixed eps / h
+    the discretization's h^2 sets the order; the plain int delta_eps (1 + u)/2 misses by
+    the O(xi^2) boundary moment and the O(eps^2) int K (8 % of a 10 % cap at eps = 0.1)."""
+    from phasefield_vesicle.model.composition import surface_delta
+
+    errors, naive = [], []
+    for eps in (0.1, 0.05):
+        box = 1.0 + 0.3 + 8 * eps
+        n = round(box / (eps / 3))
+        setup = build(scene_factory(cells=(n, 2 * n), eps=eps, grid={"box": [box, 2 * box]},
+                                    phases={"fraction": fraction, "interface_width": 1.5 * eps,
+                                            "initial": "cap"}))
+        exact = 4 * np.pi * fraction
+        errors.append(abs(_phase_area(setup) / exact - 1))
+        phi, u = setup.state
+        plain = setup.grid.integrate(surface_delta(phi, eps)[0] * (1 + u) / 2)
+        naive.append(abs(plain / exact - 1))
+    assert errors[1] < 1e-4
+    assert errors[1] < 0.01 * naive[1]
+    assert np.log2(errors[0] / errors[1]) > 1.8
+
+
+def test_phase_area_ignores_a_shift_of_the_bulk_composition(scene_factory):
+    """A multiplier tilts the double well: u = +-1 + du in the bulk of the phases. A_A
+    changes at second order in du (psi'(+-1) = 0), int delta (1 + u)/2 by du A / 2."""
+    setup = build(scene_factory(cells=(60, 120), eps=0.08, grid={"box": [1.94, 3.88]},
+                                phases={"fraction": 0.3, "interface_width": 0.12,
+                                        "initial": "cap"}))
+    i = [c.name for c in setup.model.constraints].index("phase_area")
+    base = setup.model.constraint_values(setup.state)[i]
+    bulk = np.abs(setup.state[1]) > 0.99
+    change = {}
+    for du in (0.01, 0.02):
+        shifted = setup.state.copy()
+        shifted[1] += du * bulk
+        change[du] = abs(setup.model.constraint_values(shifted)[i] - base)
+    assert change[0.02] / change[0.01] > 3.0  # 2 for a first-order change
+    assert change[0.02] < 0.03 * (0.02 / 2 * 4 * np.pi)

@@ -88,10 +88,9 @@ def test_a_changed_model_constant_fails_readably(default_snapshot, monkeypatch):
     lines = check_snapshot(default_snapshot)
     report = format_report(default_snapshot, lines)
     assert lines, "a 0.1 % change of the bending constant went unnoticed"
-    energy = next(line for line in lines if line.startswith("energy:"))
-    assert re.search(r"energy: stored 14\.8\d+, now 14\.8\d+, diff \+1\.\d+e-02 "
+    energy = next(line for line in lines if line.startswith("energy_diffuse:"))
+    assert re.search(r"energy_diffuse: stored 14\.8\d+, now 14\.8\d+, diff \+1\.\d+e-02 "
                      r"\(rel (9\.\d\de-04|1\.0\de-03)\); tolerance rtol 1e-07", energy), energy
-    assert any(line.startswith("energy_sharp:") for line in lines)
     assert any(line.startswith("tension:") for line in lines)
     assert report.splitlines()[0].startswith("regression snapshot default.json no longer "
                                              "matches")
