@@ -73,11 +73,24 @@ def check_result(
         phase_area_multiplier=row.get("multiplier_phase_area", 0.0), band=band,
         source=str(directory), state_label=label, points=points,
     )  # fmt: skip
-    report.settings["multipliers"] = {k: row[k] for k in row if k != "step"}
-    converged = res.summary.get("stop_reason") if step == _final_step(res) else None
-    if converged is not None:
-        report.settings["stop_reason"] = converged
+    report.settings["multipliers"] = {k: row[k] for k in row if k not in ("step", "rate")}
+    reason = res.summary.get("stop_reason") if step == _final_step(res) else None
+    if reason is not None:
+        report.settings["stop_reason"] = reason
+    report.not_converged = _not_converged(reason, row.get("rate"), scene.dynamics.tolerance)
     return report
+
+
+def _not_converged(stop_reason: str | None, rate: float | None, tolerance: float) -> str | None:
+    """Why a state is not an equilibrium, or None: the run stopped at steady state, or
+    the relative dissipation rate recorded with the state is below the scene's
+    tolerance (the steady-state criterion of run.py)."""
+    if stop_reason == "steady state" or (rate is not None and rate <= tolerance):
+        return None
+    stopped = f"; the run stopped by {stop_reason}" if stop_reason else ""
+    measured = "no recorded rate" if rate is None else f"relative dissipation rate {rate:.2e}"
+    return (f"{measured} > dynamics.tolerance {tolerance:.2g}{stopped} (continue the run "
+            "to steady state)")
 
 
 def _final_step(res) -> int | None:
@@ -95,7 +108,7 @@ def _series_row(res, step: int) -> dict[str, float]:
     if len(idx) == 0:
         raise ResultError(f"{res.path}: no recorded multipliers at step {step}")
     i = int(idx[-1])
-    keys = ["tension", "pressure"] + [k for k in s if k.startswith("multiplier_")]
+    keys = ["tension", "pressure", "rate"] + [k for k in s if k.startswith("multiplier_")]
     return {"step": step, **{k: float(np.asarray(s[k])[i]) for k in keys if k in s}}
 
 

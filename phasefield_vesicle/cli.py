@@ -128,7 +128,7 @@ def cmd_check(args) -> int:
         print(json.dumps(_jsonable(report.to_dict()), indent=2))
     else:
         print(report.table())
-    return 0 if report.passed else 1
+    return report.exit_code
 
 
 def format_summary(summary: dict) -> str:

@@ -261,6 +261,7 @@ class MeridianData:
     phase: np.ndarray | None = None
     L: np.ndarray | None = None
     lam: np.ndarray | None = None
+    neck_radius: float | None = None  # the narrowest interior waist, if any
 
     def field(self, name: str) -> np.ndarray:
         return getattr(self, name)
@@ -293,7 +294,8 @@ def phase_field_meridian(grid, phi: np.ndarray, u: np.ndarray | None = None) -> 
     psi = np.asarray(m.psi) - np.pi
     return MeridianData(np.asarray(m.s), np.asarray(m.r), np.asarray(m.z), psi,
                         np.asarray(m.H), np.asarray(m.kappa_meridian),
-                        np.asarray(m.kappa_parallel), np.asarray(m.K), u=us)  # fmt: skip
+                        np.asarray(m.kappa_parallel), np.asarray(m.K), u=us,
+                        neck_radius=m.neck_radius)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -378,6 +380,17 @@ def _through_poles(m: MeridianData):
     return np.concatenate(sp), ext, images
 
 
+def side_extents(m: MeridianData, loc: BoundaryLocation) -> tuple[float, float]:
+    """Arclength from the boundary to the next boundary (or the mirror image of one
+    through a pole) on side A and on side B: the room the one-sided fits have."""
+    _, _, images = _through_poles(m)
+    others = [loc.orientation * (b - loc.s) for sb in _all_boundaries(m, loc)
+              for b in images(sb)]  # fmt: skip
+    others = [o for o in others if abs(o) > 1e-12]
+    return (-max([o for o in others if o < 0], default=-np.inf),
+            min([o for o in others if o > 0], default=np.inf))
+
+
 def one_sided_limits(
     m: MeridianData,
     loc: BoundaryLocation,
@@ -391,15 +404,11 @@ def one_sided_limits(
     A and B. dH/dnu is the slope of the H fit, or, where the meridian carries the shear
     resultant L (sharp solutions), L / (k r) from the fit of L (eq. 20; ``k`` per side).
     """
-    s_ext, raw_field, images = _through_poles(m)
+    s_ext, raw_field, _ = _through_poles(m)
     x = loc.orientation * (s_ext - loc.s)
     # each side's data end a band before the next boundary (or mirror image of one)
-    others = [loc.orientation * (b - loc.s) for sb in _all_boundaries(m, loc)
-              for b in images(sb)]  # fmt: skip
-    others = [o for o in others if abs(o) > 1e-12]
-    lim_b = min([o for o in others if o > 0], default=np.inf) - band
-    lim_a = max([o for o in others if o < 0], default=-np.inf) + band
-    inside = (x > lim_a) & (x < lim_b)
+    ext_a, ext_b = side_extents(m, loc)
+    inside = (x > -ext_a + band) & (x < ext_b - band)
 
     def field(q):
         return np.where(inside, raw_field(q), np.nan)

@@ -31,9 +31,11 @@ k), so that it is dimensionless and relative.
 Tolerance: ``floor + coefficient * w + fit_factor * error`` where ``error`` is the fit
 error of the one-sided values propagated linearly (sum of |d residual| over every input
 moved by its error) and w = max(eps, xi) the interface width (0 for the sharp solver,
-whose tolerance is the floor 1e-6). A condition passes if |residual| <= tolerance and
-the tolerance itself is at most MAX_TOLERANCE (otherwise it is "unresolved": the state
-is too coarse, or its profile too short, for the fits to decide). The coefficients
+whose tolerance is the floor 1e-6). Each condition ends in one of three statuses:
+"pass" (|residual| <= tolerance), "FAIL" (|residual| > tolerance: beyond what the
+resolution allows) or "unresolvable" (the stored state cannot decide it: its tolerance
+exceeds MAX_TOLERANCE, or the boundary is not resolved, ``check.py``), the last always
+with the reason in numbers and what would resolve it. The coefficients
 are calibrated on the refinement study (``benchmarks/jumps_convergence.py``;
 docs/theory.md).
 
@@ -146,21 +148,35 @@ class Condition:
     inputs: dict[str, Any] = field(default_factory=dict)
     mean: float | None = None  # 3D: mean |residual| over the boundary points
     points: int = 1
+    reason: str | None = None  # why the state cannot decide it (status "unresolvable")
 
     @property
     def status(self) -> str:
-        """"pass", "FAIL" (|residual| > tolerance) or "unresolved" (within a tolerance
-        above MAX_TOLERANCE: the fits cannot decide; counts as not passed)."""
-        if self.passed:
-            return "pass"
-        return "FAIL" if abs(self.residual) > self.tolerance else "unresolved"
+        """"unresolvable" if the boundary is not resolved (a reason is set), else "FAIL"
+        if |residual| > tolerance (beyond even the fits' error), else "unresolvable" if
+        the tolerance exceeds MAX_TOLERANCE (the fits cannot decide), else "pass"."""
+        if self.reason is not None:
+            return "unresolvable"
+        if abs(self.residual) > self.tolerance:
+            return "FAIL"
+        return "unresolvable" if self.tolerance > MAX_TOLERANCE else "pass"
+
+    def unresolvable_because(self) -> str | None:
+        """The reason of an unresolvable condition (None otherwise)."""
+        if self.reason is not None:
+            return self.reason
+        if self.status == "unresolvable":
+            return (f"{self.name}: fit error {self.error:.2g} allows a tolerance "
+                    f"{self.tolerance:.2g} > {MAX_TOLERANCE:g}, the one-sided fits cannot "
+                    "decide it (check --refine decides it on finer grids)")
+        return None
 
     def to_dict(self) -> dict[str, Any]:
         return {
             "condition": self.name, "equation": self.equation, "label": self.label,
             "side_A": self.side_a, "side_B": self.side_b, "residual": self.residual,
-            "error": self.error, "tolerance": self.tolerance, "pass": bool(self.passed),
-            "status": self.status,
+            "error": self.error, "tolerance": self.tolerance, "pass": self.status == "pass",
+            "status": self.status, "reason": self.unresolvable_because(),
             "mean_abs_residual": self.mean, "points": self.points, "inputs": self.inputs,
         }  # fmt: skip
 
@@ -283,14 +299,35 @@ class BoundaryReport:
     location: dict[str, Any]
     conditions: list[Condition]
     inputs: dict[str, Any] = field(default_factory=dict)
+    #: why the state cannot decide this boundary at all (then every condition is
+    #: unresolvable), with what would resolve it
+    unresolvable: list[str] = field(default_factory=list)
+
+    def mark_unresolvable(self, reason: str) -> None:
+        self.unresolvable.append(reason)
+        for c in self.conditions:
+            c.reason = c.reason or reason
+            c.passed = False
+
+    @property
+    def verdict(self) -> str:
+        """"FAIL" if a condition fails, else "unresolvable" if one cannot be decided (or
+        none could be evaluated), else "pass"."""
+        statuses = {c.status for c in self.conditions}
+        if "FAIL" in statuses:
+            return "FAIL"
+        if "unresolvable" in statuses or self.unresolvable or not self.conditions:
+            return "unresolvable"
+        return "pass"
 
     @property
     def passed(self) -> bool:
-        return bool(self.conditions) and all(c.passed for c in self.conditions)
+        return self.verdict == "pass"
 
     def to_dict(self) -> dict[str, Any]:
-        return {"kind": self.kind, "location": self.location, "pass": self.passed,
-                "inputs": self.inputs, "conditions": [c.to_dict() for c in self.conditions]}
+        return {"kind": self.kind, "location": self.location, "verdict": self.verdict,
+                "pass": self.passed, "unresolvable": self.unresolvable, "inputs": self.inputs,
+                "conditions": [c.to_dict() for c in self.conditions]}
 
 
 @dataclass
@@ -304,31 +341,67 @@ class JumpReport:
     boundaries: list[BoundaryReport]
     settings: dict[str, Any] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    #: why the state is not an equilibrium (then the verdict is FAIL whatever the rows)
+    not_converged: str | None = None
+
+    @property
+    def verdict(self) -> str:
+        """"pass" (exit 0), "FAIL" (exit 1: a residual beyond what the resolution allows,
+        no boundary to check, or a state that is not converged) or "unresolvable" (exit 4:
+        nothing fails, but the state cannot decide every condition)."""
+        if self.not_converged is not None or not self.boundaries:
+            return "FAIL"
+        verdicts = {b.verdict for b in self.boundaries}
+        if "FAIL" in verdicts:
+            return "FAIL"
+        return "unresolvable" if "unresolvable" in verdicts else "pass"
 
     @property
     def passed(self) -> bool:
-        return bool(self.boundaries) and all(b.passed for b in self.boundaries)
+        return self.verdict == "pass"
+
+    @property
+    def exit_code(self) -> int:
+        return EXIT_CODES[self.verdict]
+
+    def mark_unresolvable(self, reason: str) -> None:
+        """The whole state cannot decide the conditions (e.g. an unresolved neck)."""
+        for b in self.boundaries:
+            b.mark_unresolvable(reason)
+
+    def reasons(self) -> list[str]:
+        """Every distinct reason a condition is unresolvable, in order."""
+        out = []
+        for b in self.boundaries:
+            for r in [*b.unresolvable, *(c.unresolvable_because() for c in b.conditions)]:
+                if r is not None and r not in out:
+                    out.append(r)
+        return out
 
     def to_dict(self) -> dict[str, Any]:
         return {"source": self.source, "model": self.model, "geometry": self.geometry,
-                "state": self.state, "pass": self.passed, "settings": self.settings,
-                "notes": self.notes, "boundaries": [b.to_dict() for b in self.boundaries]}
+                "state": self.state, "verdict": self.verdict, "pass": self.passed,
+                "not_converged": self.not_converged, "unresolvable": self.reasons(),
+                "settings": self.settings, "notes": self.notes,
+                "boundaries": [b.to_dict() for b in self.boundaries]}
 
     def table(self) -> str:
         """The text table of ``phasefield-vesicle check``."""
         lines = [f"check {self.source}: {self.model}, {self.geometry}, {self.state}"]
         for note in self.notes:
             lines.append(f"  note: {note}")
+        if self.not_converged is not None:
+            lines.append(f"  not an equilibrium: {self.not_converged}")
         if not self.boundaries:
             lines.append("  no phase boundary and no cut to check: FAIL")
         head = (f"  {'condition':<11} {'eq.':<5} {'side A':>12} {'side B':>12} "
-                f"{'residual':>10} {'tolerance':>10}  pass")  # fmt: skip
+                f"{'residual':>10} {'tolerance':>10}  status")  # fmt: skip
         for b in self.boundaries:
             loc = ", ".join(f"{k} {v:.5g}" if isinstance(v, float) else f"{k} {v}"
                             for k, v in b.location.items())  # fmt: skip
             lines.append(f" {b.kind}: {loc}")
             if not b.conditions:
-                lines.append("  not checkable (see the error above): FAIL")
+                lines.append("  not checkable: unresolvable")
                 continue
             lines.append(head)
             for c in b.conditions:
@@ -338,11 +411,15 @@ class JumpReport:
                     f"{c.residual:>10.2e} {c.tolerance:>10.2e}  "
                     f"{_MARK[c.status]}{extra}"
                 )
-        lines.append(f"  result: {'PASS' if self.passed else 'FAIL'}")
+        for i, r in enumerate(self.reasons(), 1):
+            lines.append(f"  unresolvable ({i}): {r}")
+        lines.append(f"  result: {self.verdict.upper()}")
         return "\n".join(lines)
 
 
-_MARK = {"pass": "yes", "FAIL": "NO", "unresolved": "unresolved"}
+_MARK = {"pass": "yes", "FAIL": "NO", "unresolvable": "unresolvable"}
+#: exit codes of ``phasefield-vesicle check`` by verdict
+EXIT_CODES = {"pass": 0, "FAIL": 1, "unresolvable": 4}
 
 
 def combine_points(per_point: list[list[Condition]]) -> list[Condition]:
@@ -372,6 +449,73 @@ BAND_WIDTHS = 3.0
 CUTS = (0.25, 0.5, 0.75)
 
 
+#: the fits extrapolate every field across the band: one that turns on the curvature
+#: radius 1/kappa there is decided only while band * kappa stays below this
+BAND_CURVATURE = 1.0
+#: a neck (or a boundary circle) narrower than this many eps is not resolved: delta_eps
+#: falls below 1 % of its peak only 2.6 eps from the membrane, so the layers of the two
+#: sides overlap across the axis below 2.6 eps, and the curvature radius must span
+#: several eps (docs/summary.md, ``neck_resolved``)
+NECK_WIDTHS = 4.0
+
+
+@dataclass(frozen=True)
+class Resolution:
+    """What a phase-field state resolves: eps, w = max(eps, xi), the excluded band."""
+
+    eps: float
+    width: float
+    band: float
+    ndim: int = 2
+
+    def finer(self, name: str, now: float, needed: float) -> str:
+        """'name <= needed (about N x the cells at the same eps / h)'."""
+        factor = (now / needed) ** self.ndim if needed > 0 else float("inf")
+        return f"{name} <= {needed:.3g} (about {factor:.1f} x the cells at the same eps / h)"
+
+    def neck(self, radius: float, what: str) -> str | None:
+        """The reason a neck (or boundary circle) of ``radius`` is not resolved."""
+        least = NECK_WIDTHS * self.eps
+        if radius >= least:
+            return None
+        return (f"{what} {radius:.3g} < {NECK_WIDTHS:g} eps = {least:.3g}: the phase field "
+                f"cannot resolve it; " + self.finer("eps", self.eps, radius / NECK_WIDTHS))
+
+    def room(self, side: str, extent: float) -> str | None:
+        """The reason a side too short for the fits beyond the band is not resolved."""
+        from .boundary import SPANS
+
+        need = 2 * self.band + 0.9 * min(SPANS)
+        if extent >= need:
+            return None
+        w_needed = (extent - 0.9 * min(SPANS)) / (2 * self.band / self.width)
+        return (f"phase {side} extends {extent:.3g} from the boundary, the one-sided fits "
+                f"need 2 bands + {0.9 * min(SPANS):.3g} = {need:.3g} (band {self.band:.3g} = "
+                f"{self.band / self.width:g} max(eps, xi)); "
+                + self.finer("max(eps, xi)", self.width, max(w_needed, 0.0)))
+
+    def curvature(self, kappa: float) -> str | None:
+        """The reason a boundary curved too strongly for the band is not resolved."""
+        if self.band * kappa <= BAND_CURVATURE:
+            return None
+        w_needed = BAND_CURVATURE / kappa / (self.band / self.width)
+        return (f"the membrane curves by band x kappa = {self.band:.3g} x {kappa:.3g} = "
+                f"{self.band * kappa:.2g} > {BAND_CURVATURE:g} across the excluded band; "
+                + self.finer("max(eps, xi)", self.width, w_needed))
+
+
+def _unresolved(m, loc, a, b, resolution: Resolution) -> list[str]:
+    """Why a fitted boundary of a phase-field meridian cannot be decided (none: [])."""
+    from .boundary import side_extents
+
+    reasons = [resolution.neck(abs(a["r"] + b["r"]) / 2, "boundary radius")] if a else []
+    reasons += [resolution.room(n, e) for n, e in zip("AB", side_extents(m, loc), strict=True)]
+    if a is not None:
+        kappa = max(max(abs(v["kappa_tau"]), abs(2 * v["H"] - v["kappa_tau"])) for v in (a, b))
+        reasons.append(resolution.curvature(kappa))
+    return [r for r in reasons if r is not None]
+
+
 def check_meridian(
     m,
     mat_a: PhaseMaterial,
@@ -381,12 +525,15 @@ def check_meridian(
     band: float,
     exact: bool = False,
     cuts: tuple[float, ...] = CUTS,
+    resolution: Resolution | None = None,
 ) -> list[BoundaryReport]:
     """The conditions at every phase boundary of a meridian (``MeridianData``), or, if
     it has none, at ``cuts`` (fractions of its length) with one material and sigma = 0.
 
     ``exact``: a sharp meridian's boundary values are read at its duplicated node (no
-    fit); cuts are always fitted (band ``band``, 0 for a sharp meridian).
+    fit); cuts are always fitted (band ``band``, 0 for a sharp meridian). With
+    ``resolution`` (phase-field states) a boundary the state cannot resolve (:class:
+    `Resolution`) is marked unresolvable with the reason.
     """
     from .boundary import BoundaryLocation, locate_boundaries, one_sided_limits, sharp_limits
 
@@ -406,13 +553,17 @@ def check_meridian(
             else:
                 a, b = one_sided_limits(m, loc, band, k=ks if m.L is not None else None)
         except ValueError as err:  # a phase too small to fit beyond the band
-            reports.append(BoundaryReport(kind, {"s": float(loc.s), "band": float(band),
-                                                 "error": str(err)}, []))  # fmt: skip
+            why = _unresolved(m, loc, None, None, resolution) if resolution else []
+            reports.append(BoundaryReport(kind, {"s": float(loc.s), "band": float(band)}, [],
+                                          unresolvable=why or [str(err)]))  # fmt: skip
             continue
         extra = {} if exact and kind == "boundary" else {"kappa_g": _circle_kg(m, loc)}
         conds = evaluate_conditions(a, b, mat_a, mat_b, sigma, tolerance, extra)
-        reports.append(BoundaryReport(kind, _location(m, loc, band), conds,
-                                      conds[0].inputs))  # fmt: skip
+        report = BoundaryReport(kind, _location(m, loc, band), conds, conds[0].inputs)
+        if resolution is not None and kind == "boundary":
+            for reason in _unresolved(m, loc, a.values, b.values, resolution):
+                report.mark_unresolvable(reason)
+        reports.append(report)
     return reports
 
 
@@ -540,11 +691,16 @@ def check_phase_field(
         from .boundary import phase_field_meridian
 
         m = phase_field_meridian(grid, state[0], state[1] if phases is not None else None)
-        bounds = check_meridian(m, mat_a, mat_b, sigma, tol, band)
+        resolution = Resolution(eps, w, band, 2)
+        bounds = check_meridian(m, mat_a, mat_b, sigma, tol, band, resolution=resolution)
         if phases is not None and not bounds:
             notes.append("no phase boundary (u = 0) on the phi = 0 meridian")
-        return JumpReport(source, "phase-field", "axisymmetric", state_label, bounds,
-                          settings, notes)  # fmt: skip
+        report = JumpReport(source, "phase-field", "axisymmetric", state_label, bounds,
+                            settings, notes)  # fmt: skip
+        neck = None if m.neck_radius is None else resolution.neck(m.neck_radius, "neck radius")
+        if neck is not None:
+            report.mark_unresolvable(neck)
+        return report
     if phases is None:
         raise ValueError("the 3D check needs a two-phase state (a boundary curve)")
     bounds = [check_curve_3d(grid, state[0], state[1], mat_a, mat_b, sigma, tol, band,

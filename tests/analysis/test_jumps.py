@@ -76,7 +76,8 @@ def test_sharp_solution_with_a_perturbed_moment_condition_fails(monkeypatch):
     monkeypatch.undo()
     report = jumps.check_solution(sol, ((2.0, 0.0, 0.0), (1.0, 0.0, 0.0)))
     by = {c.name: c for c in report.boundaries[0].conditions}
-    assert not report.passed
+    assert not report.passed and report.verdict == "FAIL" and report.exit_code == 1
+    assert by["moment"].status == "FAIL"
     assert not by["moment"].passed and by["moment"].residual == pytest.approx(
         0.05 / by["moment"].inputs["scale"], rel=1e-6)
     assert by["conormal"].passed and by["normal"].passed and by["tangent"].passed
@@ -258,11 +259,42 @@ def test_early_snapshot_of_a_budding_run_fails(early_budding):
     """The initial cap on a prolate has a smooth H' across the boundary: the normal force
     balance [F_n] = sigma kappa_tau fails decisively (residual well above tolerance)."""
     report = check.check_result(early_budding, snapshot=0)
-    assert not report.passed
+    assert not report.passed and report.verdict == "FAIL" and report.exit_code == 1
+    assert report.not_converged is not None and "dissipation rate" in report.not_converged
     by = {c.name: c for c in report.boundaries[0].conditions}
     assert by["normal"].status == "FAIL"
     assert abs(by["normal"].residual) > 1.0
     assert report.settings["multipliers"]["tension"] != 0.0
+
+
+def _cassini_meridian(a: float, c: float = 1.0, n: int = 2001) -> np.ndarray:
+    """(r, z) from the top pole down of the Cassini oval about the z axis: two lobes
+    joined by a neck of radius sqrt(a^2 - c^2)."""
+    theta = np.linspace(0.0, np.pi, n)
+    c2 = np.cos(2 * theta)
+    rho = np.sqrt(c**2 * c2 + np.sqrt(c**4 * c2**2 + a**4 - c**4))
+    return np.stack([rho * np.sin(theta), rho * np.cos(theta)], axis=1)
+
+
+def test_a_neck_below_the_resolvable_width_is_unresolvable():
+    """A two-lobed vesicle whose neck (radius 0.2) is below 4 eps: whatever the residuals,
+    the check says unresolvable (exit 4) and why, never pass (0) or FAIL (1)."""
+    from phasefield_vesicle.shapes import MeridianDistance
+
+    eps = xi = 0.08
+    mer = _cassini_meridian(math.sqrt(1.04))
+    grid = CylindricalBackend((48, 112), (1.8, 4.2))
+    rho, z = grid.meridian_coordinates()
+    phi = np.tanh(MeridianDistance(mer)(rho, z) / (math.sqrt(2) * eps))
+    u = np.tanh((z - 0.7) / (math.sqrt(2) * xi))
+    phases = load_scene(builtin_config("budding"), [f"phases.interface_width={xi}"]).phases
+    report = jumps.check_phase_field(grid, np.stack([phi, u]), eps=eps, tension=1.0,
+                                     phases=phases, phase_area_multiplier=-0.5)
+    assert report.verdict == "unresolvable" and report.exit_code == 4
+    assert any(r.startswith("neck radius 0.2") and "< 4 eps = 0.32" in r
+               for r in report.reasons()), report.reasons()
+    assert all(c.status == "unresolvable" for b in report.boundaries for c in b.conditions)
+    assert "eps <= 0.05" in report.table()
 
 
 def test_cli_check_selects_snapshots_and_exits_1_on_failure(early_budding, capsys):
