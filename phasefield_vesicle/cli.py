@@ -118,9 +118,20 @@ def cmd_snapshot(args) -> int:
     return 0
 
 def cmd_check(args) -> int:
-    """Jump conditions at the phase boundaries (analysis/jumps.py): 0 if all pass."""
+    """Jump conditions at the phase boundaries (analysis/jumps.py): exit 0 if all pass,
+    1 if one fails, 4 if the state cannot decide one; --refine certifies by refinement."""
     from .check import check_result
     from .io.atomic import _jsonable
+
+    if args.refine:
+        from .certify import certify
+
+        if args.time is not None or args.snapshot is not None:
+            raise UsageError("--refine certifies the final state; it takes no --time or "
+                             "--snapshot")
+        cert = certify(args.dir, band=args.band, progress=not args.json)
+        print(json.dumps(_jsonable(cert.to_dict()), indent=2) if args.json else cert.table())
+        return cert.exit_code
 
     report = check_result(args.dir, time=args.time, snapshot=args.snapshot, band=args.band,
                           points=args.points)  # fmt: skip
@@ -205,7 +216,8 @@ def parser() -> argparse.ArgumentParser:
     sn.set_defaults(func=cmd_snapshot)
 
     ck = sub.add_parser("check", help="check a stored state against the jump conditions "
-                        "at its phase boundaries (eq. 52-54); exit 0 if all pass, 1 if not")
+                        "at its phase boundaries (eq. 52-54); exit 0 if all pass, 1 if one "
+                        "fails, 4 if the state cannot decide one (the reason is printed)")
     ck.add_argument("dir")
     when = ck.add_mutually_exclusive_group()
     when.add_argument("--time", type=float, help="the stored snapshot nearest this time")
@@ -215,6 +227,11 @@ def parser() -> argparse.ArgumentParser:
                     "(default 3 max(eps, xi); 0 for sharp results)")
     ck.add_argument("--points", type=int, default=24,
                     help="3D: stations along the boundary curve (default 24)")
+    ck.add_argument("--refine", action="store_true",
+                    help="certify the final state: relax it again at (eps, xi) / sqrt2 and "
+                    "/ 2 (same eps / h, warm start; kept in DIR/refine/), check each level "
+                    "and measure each residual's order (docs/theory.md); exit 0 certified, "
+                    "1 FAIL, 4 unresolvable")
     ck.add_argument("--json", action="store_true", help="the same as JSON")
     ck.set_defaults(func=cmd_check)
     return p

@@ -8,7 +8,35 @@ import numpy as np
 
 from .config import Scene
 from .run import linear_part
-from .scene import build, explicit_dt_estimate
+from .scene import Setup, build, explicit_dt_estimate
+
+
+def step_cost(setup: Setup) -> tuple[float, float, int]:
+    """(seconds per step, seconds per energy evaluation, bytes of memory) of a built
+    scene, measured on this machine: four evaluations per IMEX step, plus the sparse LU
+    of the Jacobian linear part (explicit: one evaluation)."""
+    scene, grid, model = setup.scene, setup.grid, setup.model
+    x = setup.state
+    model.evaluate(x)
+    t0 = time.perf_counter()
+    for _ in range(3):
+        model.evaluate(x)
+    t_eval = (time.perf_counter() - t0) / 3
+    mem = 24 * int(np.prod(grid.shape)) * 8
+    if scene.dynamics.stepper == "explicit":
+        return t_eval, t_eval, mem
+    if linear_part(scene) != "jacobian":
+        return 4 * t_eval, t_eval, mem
+    from .dynamics.linear import JacobianLinear
+
+    lin = JacobianLinear(model)
+    t0 = time.perf_counter()
+    lin.prepare(x, np.zeros(len(model.constraints)))
+    lu = lin.solver(1.0)
+    t_lu = time.perf_counter() - t0
+    lu(x)
+    mem += lin._lu[1.0].L.nnz * 12 + lin._lu[1.0].U.nnz * 12
+    return 4 * t_eval + t_lu, t_eval, mem
 
 
 def describe(scene: Scene) -> str:
@@ -40,35 +68,14 @@ def describe(scene: Scene) -> str:
     lines.append(f"  grid: {kind}, cells {list(grid.shape)}, box {[round(b, 4) for b in box]}, "
                  f"h = {[round(float(h), 5) for h in grid.spacing]}, eps = {eps:g} "
                  f"(eps / h = {eps / grid.spacing.max():.2f})")
-    x = setup.state
-    model.evaluate(x)
-    t0 = time.perf_counter()
-    for _ in range(3):
-        model.evaluate(x)
-    t_eval = (time.perf_counter() - t0) / 3
-    mem = 24 * n * 8
     if d.stepper == "explicit":
         dt = d.dt or 0.9 * explicit_dt_estimate(grid, scene.membrane.bending_modulus, eps)
         lines.append(f"  stepper: py-pde explicit Euler, dt = {dt:.3g} (bound by h^4), "
                      f"{min(d.t_end / dt, d.max_steps):.3g} steps at most to t_end")
-        cost = t_eval
     else:
-        linear = linear_part(scene)
-        lines.append(f"  stepper: IMEX {d.scheme}, linear part '{linear}', adaptive dt from "
-                     f"{d.dt or 1e-4:g} up to {d.dt_max:g}")
-        if linear == "jacobian":
-            from .dynamics.linear import JacobianLinear
-
-            lin = JacobianLinear(model)
-            t0 = time.perf_counter()
-            lin.prepare(x, np.zeros(len(model.constraints)))
-            lu = lin.solver(1.0)
-            t_lu = time.perf_counter() - t0
-            lu(x)
-            mem += lin._lu[1.0].L.nnz * 12 + lin._lu[1.0].U.nnz * 12
-            cost = t_eval * 4 + t_lu
-        else:
-            cost = t_eval * 4
+        lines.append(f"  stepper: IMEX {d.scheme}, linear part '{linear_part(scene)}', "
+                     f"adaptive dt from {d.dt or 1e-4:g} up to {d.dt_max:g}")
+    cost, t_eval, mem = step_cost(setup)
     lines.append(f"  memory: about {mem / 2**20:.0f} MiB")
     lines.append(f"  cost: one energy evaluation {1e3 * t_eval:.2f} ms; one step about "
                  f"{1e3 * cost:.1f} ms (measured on this machine)")

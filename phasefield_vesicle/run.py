@@ -238,18 +238,12 @@ def make_summary(setup: Setup, last: dict, reason: str, wall: float, drift: floa
     return summary
 
 
-#: a neck narrower than this many interface widths eps is not resolved by the phase
-#: field: delta_eps falls below 1 % of its peak only 2.6 eps from the membrane, so the
-#: layers of the neck's two sides overlap across the axis below r = 2.6 eps, and the
-#: neck's own curvature radius r must stay several eps (docs/summary.md)
-NECK_WIDTHS = 4.0
-
-
 def sharp_summary(setup: Setup, state: np.ndarray) -> dict:
     """Energy (and its parts), area, volume, reduced volume of the phi = 0 surface (and,
     with two phases, the domain boundaries on it: fraction, boundary radius, line length),
     the neck radius and whether the phase field resolves it."""
     from .analysis import surface
+    from .analysis.jumps import NECK_WIDTHS
     from .analysis.phases import measure_phases
 
     scene, grid = setup.scene, setup.grid

@@ -449,13 +449,11 @@ BAND_WIDTHS = 3.0
 CUTS = (0.25, 0.5, 0.75)
 
 
-#: the fits extrapolate every field across the band: one that turns on the curvature
-#: radius 1/kappa there is decided only while band * kappa stays below this
-BAND_CURVATURE = 1.0
-#: a neck (or a boundary circle) narrower than this many eps is not resolved: delta_eps
-#: falls below 1 % of its peak only 2.6 eps from the membrane, so the layers of the two
-#: sides overlap across the axis below 2.6 eps, and the curvature radius must span
-#: several eps (docs/summary.md, ``neck_resolved``)
+#: a neck, or a curvature radius at a boundary, below this many eps is not resolved:
+#: delta_eps falls below 1 % of its peak only 2.6 eps from the membrane, so the layers of
+#: a neck's two sides overlap across the axis below 2.6 eps, and the diffuse profile
+#: follows a surface only where its curvature radii span several eps (docs/theory.md,
+#: "Certifying an equilibrium"; the summary's ``neck_resolved``)
 NECK_WIDTHS = 4.0
 
 
@@ -495,22 +493,21 @@ class Resolution:
                 + self.finer("max(eps, xi)", self.width, max(w_needed, 0.0)))
 
     def curvature(self, kappa: float) -> str | None:
-        """The reason a boundary curved too strongly for the band is not resolved."""
-        if self.band * kappa <= BAND_CURVATURE:
+        """The reason a boundary whose largest curvature is ``kappa`` is not resolved."""
+        if kappa * NECK_WIDTHS * self.eps <= 1.0:
             return None
-        w_needed = BAND_CURVATURE / kappa / (self.band / self.width)
-        return (f"the membrane curves by band x kappa = {self.band:.3g} x {kappa:.3g} = "
-                f"{self.band * kappa:.2g} > {BAND_CURVATURE:g} across the excluded band; "
-                + self.finer("max(eps, xi)", self.width, w_needed))
+        return (f"curvature radius 1/kappa = {1 / kappa:.3g} < {NECK_WIDTHS:g} eps = "
+                f"{NECK_WIDTHS * self.eps:.3g} at the boundary: the diffuse profile does "
+                "not follow the surface there; "
+                + self.finer("eps", self.eps, 1 / (NECK_WIDTHS * kappa)))
 
 
 def _unresolved(m, loc, a, b, resolution: Resolution) -> list[str]:
     """Why a fitted boundary of a phase-field meridian cannot be decided (none: [])."""
     from .boundary import side_extents
 
-    reasons = [resolution.neck(abs(a["r"] + b["r"]) / 2, "boundary radius")] if a else []
-    reasons += [resolution.room(n, e) for n, e in zip("AB", side_extents(m, loc), strict=True)]
-    if a is not None:
+    reasons = [resolution.room(n, e) for n, e in zip("AB", side_extents(m, loc), strict=True)]
+    if a is not None:  # both principal curvatures; 1/kappa_tau is at most the radius r
         kappa = max(max(abs(v["kappa_tau"]), abs(2 * v["H"] - v["kappa_tau"])) for v in (a, b))
         reasons.append(resolution.curvature(kappa))
     return [r for r in reasons if r is not None]

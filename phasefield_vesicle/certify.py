@@ -1,0 +1,282 @@
+"""``phasefield-vesicle check DIR --refine``: an equilibrium certified by refinement.
+
+The stored equilibrium, at interface widths (eps, xi), is carried to (eps, xi) / sqrt 2
+and (eps, xi) / 2 at the same eps / h (the signed distances atanh(phi) sqrt2 eps and
+atanh(u) sqrt2 xi are interpolated and the profiles rebuilt at the new widths), relaxed
+there from that warm start to the scene's steady state, and checked at every level
+(:mod:`phasefield_vesicle.check`, eq. 52-54). Against w = max(eps, xi), each
+condition's residual gives a measured order, the least-squares slope of log |r| against
+log w over the levels where the state resolves it.
+
+Verdict: **certified** (exit 0) when every condition passes at the finest level and
+every residual resolvable at two or more levels falls at order >= MIN_ORDER (a residual
+within its fit error at every such level is at the noise floor and needs no order);
+**FAIL** (exit 1) when a condition fails at the finest level or its residual does not
+fall; **unresolvable** (exit 4) when the finest level still cannot decide a condition.
+The refined runs are kept in ``DIR/refine/`` and reused by a later call, and the
+certificate is written to ``DIR/refine/certificate.json``.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .analysis.jumps import EXIT_CODES, JumpReport
+from .check import check_result
+from .config import Scene, scene_from_dict, scene_from_text, scene_to_dict
+from .errors import ResultError
+
+#: interface widths of the levels, relative to the stored state's
+FACTORS = (1.0, 1.0 / math.sqrt(2.0), 0.5)
+#: the least measured order at which a residual counts as falling with w
+MIN_ORDER = 0.8
+
+
+@dataclass
+class Level:
+    """One refinement level: its widths, grid, run directory and check."""
+
+    factor: float
+    eps: float
+    xi: float
+    cells: tuple[int, ...]
+    directory: Path
+    report: JumpReport
+    steps: int | None = None  # None: the stored state itself
+    wall: float = 0.0
+
+    @property
+    def width(self) -> float:
+        return max(self.eps, self.xi)
+
+
+@dataclass
+class Certificate:
+    """Residuals of every condition against w over the levels, their orders, the verdict."""
+
+    source: str
+    levels: list[Level]
+    rows: list[dict[str, Any]] = field(default_factory=list)
+    reasons: list[str] = field(default_factory=list)
+
+    @property
+    def verdict(self) -> str:
+        """"pass" (certified), "FAIL" or "unresolvable" (module docstring)."""
+        if self.levels[0].report.not_converged is not None:
+            return "FAIL"
+        statuses = {r["verdict"] for r in self.rows}
+        if "FAIL" in statuses or not self.rows:
+            return "FAIL"
+        return "unresolvable" if "unresolvable" in statuses else "pass"
+
+    @property
+    def exit_code(self) -> int:
+        return EXIT_CODES[self.verdict]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "source": self.source, "verdict": self.verdict, "min_order": MIN_ORDER,
+            "levels": [{"factor": lv.factor, "eps": lv.eps, "xi": lv.xi, "width": lv.width,
+                        "cells": list(lv.cells), "directory": str(lv.directory),
+                        "steps": lv.steps, "wall_seconds": lv.wall,
+                        "verdict": lv.report.verdict} for lv in self.levels],
+            "conditions": self.rows, "reasons": self.reasons,
+        }  # fmt: skip
+
+    def table(self) -> str:
+        """The text of ``check --refine``."""
+        lines = [f"certify {self.source}: the stored equilibrium refined at the same eps / h"]
+        if self.levels[0].report.not_converged is not None:
+            lines.append(f"  not an equilibrium: {self.levels[0].report.not_converged}")
+        lines.append(f"  {'level':<7} {'eps':>8} {'xi':>8}  {'cells':<14} {'steps':>6} "
+                     f"{'wall':>7}  check")
+        for lv in self.levels:
+            steps = "stored" if lv.steps is None else str(lv.steps)
+            wall = "" if lv.steps is None else f"{lv.wall:.0f} s"
+            lines.append(f"  {_factor(lv.factor):<7} {lv.eps:>8.4g} {lv.xi:>8.4g}  "
+                         f"{list(lv.cells)!s:<14} {steps:>6} {wall:>7}  "
+                         f"{lv.report.verdict}")
+        head = "".join(f"{'w = ' + format(lv.width, '.3g'):>12}" for lv in self.levels)
+        lines.append(f"  {'condition':<11}{head}  {'order':>6}  verdict")
+        for r in self.rows:
+            cells = "".join(f"{_cell(res, st):>12}" for res, st in
+                            zip(r["residuals"], r["statuses"], strict=True))
+            order = "-" if r["order"] is None else f"{r['order']:.2f}"
+            lines.append(f"  {r['condition']:<11}{cells}  {order:>6}  {r['verdict']}"
+                         + (f" ({r['note']})" if r.get("note") else ""))
+        lines.append("  (u: unresolvable at that level, F: FAIL; residuals are relative)")
+        for i, reason in enumerate(self.reasons, 1):
+            lines.append(f"  unresolvable ({i}): {reason}")
+        word = {"pass": "CERTIFIED", "FAIL": "FAIL", "unresolvable": "UNRESOLVABLE"}
+        lines.append(f"  result: {word[self.verdict]}")
+        return "\n".join(lines)
+
+
+def _factor(f: float) -> str:
+    return {1.0: "1", 0.5: "1/2"}.get(round(f, 12), "1/sqrt2" if abs(f - 0.5**0.5) < 1e-12
+                                      else f"{f:.3g}")
+
+
+def _cell(residual: float, status: str) -> str:
+    mark = {"pass": " ", "FAIL": "F", "unresolvable": "u"}[status]
+    return f"{abs(residual):.2e}{mark}"
+
+
+def measured_order(widths: list[float], residuals: list[float]) -> float | None:
+    """Least-squares slope of log |r| against log w (None with fewer than two levels)."""
+    w, r = np.asarray(widths, float), np.abs(np.asarray(residuals, float))
+    ok = r > 0
+    if ok.sum() < 2:
+        return None
+    return float(np.polyfit(np.log(w[ok]), np.log(r[ok]), 1)[0])
+
+
+def summarize(levels: list[Level]) -> tuple[list[dict[str, Any]], list[str]]:
+    """Per condition (first boundary of each level): residuals, statuses, order, verdict."""
+    per_level = [{c.name: c for b in lv.report.boundaries[:1] for c in b.conditions}
+                 for lv in levels]
+    rows, reasons = [], []
+    for name in per_level[-1]:
+        conds = [p.get(name) for p in per_level]
+        if any(c is None for c in conds):
+            continue
+        status = [c.status for c in conds]
+        resolved = [i for i, s in enumerate(status) if s != "unresolvable"]
+        order = measured_order([levels[i].width for i in resolved],
+                               [conds[i].residual for i in resolved])
+        noise = all(abs(conds[i].residual) <= conds[i].error for i in resolved)
+        row = {"condition": name, "residuals": [c.residual for c in conds],
+               "errors": [c.error for c in conds], "tolerances": [c.tolerance for c in conds],
+               "statuses": status, "order": order}
+        if status[-1] == "unresolvable":
+            row["verdict"] = "unresolvable"
+            reasons.append(conds[-1].unresolvable_because())
+        elif status[-1] == "FAIL":
+            row["verdict"] = "FAIL"
+        elif len(resolved) < 2:
+            row["verdict"], row["note"] = "unresolvable", "resolved at the finest level only"
+            reasons.append(f"{name}: resolved at one level only, no order to measure; a "
+                           "further level (a smaller factor) decides it")
+        elif noise:
+            row["verdict"], row["note"] = "pass", "at the noise floor"
+        elif order is not None and order >= MIN_ORDER:
+            row["verdict"] = "pass"
+        else:
+            row["verdict"], row["note"] = "FAIL", f"order below {MIN_ORDER:g}"
+        rows.append(row)
+    return rows, [r for i, r in enumerate(reasons) if r and r not in reasons[:i]]
+
+
+# ------------------------------------------------------------------ refined levels
+def refined_scene(scene: Scene, factor: float, cells: tuple[int, ...],
+                  box: tuple[float, ...]) -> Scene:
+    """The scene at widths (eps, xi) x factor on the same box with cells / factor."""
+    data = scene_to_dict(scene)
+    grid = data.setdefault("grid", {})
+    grid["interface_width"] = scene.grid.interface_width * factor
+    grid["cells"] = [max(4, round(n / factor)) for n in cells]
+    grid["box"] = list(box)
+    if scene.phases is not None:
+        data["phases"]["interface_width"] = scene.phases.interface_width * factor
+    data.setdefault("output", {})["progress"] = True
+    return scene_from_dict(data, scene.source)
+
+
+def carry_state(grid_from, state: np.ndarray, widths_from: tuple[float, ...], grid_to,
+                widths_to: tuple[float, ...]) -> np.ndarray:
+    """Each field tanh(d / (sqrt2 w)) rebuilt at a new width on a new grid: its signed
+    distance sqrt2 w atanh(field) interpolated (linearly, extrapolated at the edges)."""
+    from scipy.interpolate import RegularGridInterpolator
+
+    axes = [np.asarray(a) for a in grid_from.pde_grid.axes_coords]
+    points = np.asarray(grid_to.pde_grid.cell_coords).reshape(-1, len(axes))
+    out = []
+    for f, w0, w1 in zip(state, widths_from, widths_to, strict=True):
+        d = math.sqrt(2.0) * w0 * np.arctanh(np.clip(f, -1 + 1e-12, 1 - 1e-12))
+        ip = RegularGridInterpolator(axes, d, bounds_error=False, fill_value=None)
+        out.append(np.tanh(ip(points).reshape(grid_to.shape) / (math.sqrt(2.0) * w1)))
+    return np.stack(out)
+
+
+def _reusable(directory: Path, scene: Scene) -> bool:
+    """A finished steady-state run of the same scene is in ``directory``."""
+    from .io.results import load_result
+
+    try:
+        res = load_result(directory)
+        stored = scene_from_text(res.attrs["scene_toml"], str(res.path))
+    except Exception:
+        return False
+    return bool(res.summary.get("converged")) and scene_to_dict(stored) == scene_to_dict(scene)
+
+
+def certify(directory: str | Path, factors: tuple[float, ...] = FACTORS,
+            band: float | None = None, progress: bool = True, stream=sys.stderr) -> Certificate:
+    """Refine, relax and check the stored equilibrium in ``directory`` (module docstring)."""
+    from .grids import make_grid
+    from .io.atomic import _jsonable, write_json
+    from .io.results import load_result
+    from .plan import step_cost
+    from .run import run
+    from .scene import build
+
+    directory = Path(directory)
+    res = load_result(directory)
+    if res.attrs.get("model") != "phase-field":
+        raise ResultError(f"{res.path}: --refine certifies phase-field results (a sharp "
+                          "result is checked exactly by check alone)")
+    if res.checkpoint is None:
+        raise ResultError(f"{res.path}: holds no final state to refine")
+    scene = scene_from_text(res.attrs["scene_toml"], str(res.path))
+    widths = _widths(scene)
+    cells, box = tuple(res.grid["cells"]), tuple(res.grid["box"])
+    grid0 = make_grid(scene.scene.geometry, cells, box)
+    base = check_result(directory, band=band)
+    levels = [Level(factors[0], *_eps_xi(widths), cells, directory, base)]
+    cert = Certificate(str(directory), levels)
+    if base.not_converged is not None:
+        cert.rows, cert.reasons = summarize(levels)
+        return cert
+    plans = [(f, refined_scene(scene, f, cells, box)) for f in factors[1:]]
+    stored_steps = int(res.summary.get("steps") or res.checkpoint["step"] or 50)
+    if progress and stream is not None:
+        total = 0.0
+        for f, sc in plans:
+            cost = step_cost(build(sc))[0]
+            total += cost * stored_steps
+            print(f"  level {_factor(f)}: eps = {sc.grid.interface_width:.4g}, cells "
+                  f"{list(sc.grid.cells)}, about {cost:.2f} s a step", file=stream)
+        print(f"  estimate: up to {total:.0f} s (at most the stored run's {stored_steps} "
+              "steps per level from the warm start)", file=stream)
+    state0 = np.asarray(res.checkpoint["state"], float)
+    for f, sc in plans:
+        out = directory / "refine" / f"w{f:.4f}"
+        t0 = time.perf_counter()
+        if not _reusable(out, sc):
+            setup = build(sc)
+            warm = carry_state(grid0, state0, widths, setup.grid, _widths(sc))
+            run(sc, out, progress=progress, state=warm)
+        summary = load_result(out).summary
+        levels.append(Level(f, *_eps_xi(_widths(sc)), tuple(sc.grid.cells), out,
+                            check_result(out, band=None if band is None else band * f),
+                            int(summary.get("steps", 0)), time.perf_counter() - t0))
+    cert.rows, cert.reasons = summarize(levels)
+    write_json(directory / "refine" / "certificate.json", _jsonable(cert.to_dict()))
+    return cert
+
+
+def _eps_xi(widths: tuple[float, ...]) -> tuple[float, float]:
+    return widths[0], (widths[1] if len(widths) > 1 else 0.0)
+
+
+def _widths(scene: Scene) -> tuple[float, ...]:
+    """(eps[, xi]): the widths of the state's fields."""
+    eps = scene.grid.interface_width
+    return (eps,) if scene.phases is None else (eps, scene.phases.interface_width)
