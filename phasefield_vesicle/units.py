@@ -3,7 +3,9 @@ r"""Units, conventions and the constants of the diffuse functionals.
 Units (dimensionless, used everywhere):
 
 * length: R0 = sqrt(A / 4 pi), the radius of the sphere of the vesicle's area;
-* energy: k, the bending modulus of W = k (H - C)^2 (of phase B in two-phase scenes);
+* energy: k0, the unit the scene's moduli are written in: the bending modulus k of
+  W = k (H - C)^2 with the default ``bending_modulus = 1`` (k_B with phase B at 1);
+  energies are absolute in k0, never divided by a scene's own modulus;
 * time: tau = R0^3 / (M k) for the L2 gradient flow phi_t = -M dF/dphi (M = 1);
 * tension lambda in k / R0^2, pressure p in k / R0^3, line tension sigma in k / R0.
 

@@ -181,3 +181,35 @@ def test_phase_area_ignores_a_shift_of_the_bulk_composition(scene_factory):
         change[du] = abs(setup.model.constraint_values(shifted)[i] - base)
     assert change[0.02] / change[0.01] > 3.0  # 2 for a first-order change
     assert change[0.02] < 0.03 * (0.02 / 2 * 4 * np.pi)
+
+
+def test_phase_area_of_a_budded_shape_is_the_sharp_domain_area(scene_factory):
+    """A two-lobed (Cassini) vesicle with a neck of radius 0.45 whose upper lobe is phase
+    A, boundary at the neck: the held A_A against the exact area of that lobe on the
+    sharp surface: 7e-6 of the total area (the plain form: 1e-3)."""
+    import math
+
+    from phasefield_vesicle.grids import CylindricalBackend
+    from phasefield_vesicle.model.composition import surface_delta
+    from phasefield_vesicle.model.constraints import PhaseAreaConstraint
+    from phasefield_vesicle.model.kernels import phase_area_value
+    from phasefield_vesicle.shapes import MeridianDistance
+
+    a, eps, xi = math.sqrt(1.2025), 0.05, 0.06  # neck sqrt(a^2 - 1) = 0.45
+    theta = np.linspace(0.0, np.pi, 4001)
+    c2 = np.cos(2 * theta)
+    rho = np.sqrt(c2 + np.sqrt(c2**2 + a**4 - 1))
+    r, z = rho * np.sin(theta), rho * np.cos(theta)
+    ds = np.hypot(np.diff(r), np.diff(z))
+    band = 2 * np.pi * 0.5 * (r[1:] + r[:-1]) * ds
+    exact, total = float(band[z[1:] > 0].sum()), float(band.sum())
+    h = eps / 3
+    grid = CylindricalBackend((round(1.9 / h), round(4.4 / h)), (1.9, 4.4))
+    gr, gz = grid.meridian_coordinates()
+    phi = np.tanh(MeridianDistance(np.stack([r, z], 1))(gr, gz) / (math.sqrt(2) * eps))
+    u = np.tanh(gz / (math.sqrt(2) * xi))  # the boundary circle at the neck, z = 0
+    w = grid.cell_volumes.ravel()
+    held = phase_area_value(phi.ravel(), u.ravel(), w, PhaseAreaConstraint(eps).eps)
+    plain = grid.integrate(surface_delta(phi, eps)[0] * (1 + u) / 2)
+    assert abs(held - exact) / total < 1e-4
+    assert abs(plain - exact) > 10 * abs(held - exact)
