@@ -298,14 +298,15 @@ def linear_part(scene: Scene) -> str:
 
 def run(scene: Scene, out_dir: str | Path | None = None, progress: bool | None = None,
         resume: Result | None = None, state: np.ndarray | None = None,
-        return_state: bool = False):
+        return_state: bool = False, overwrite: bool = False):
     """Run a scene to its stop rule; write ``out_dir`` if given; return the summary.
 
     With ``resume`` (a stored result with a checkpoint) the run continues from the
     checkpoint, appending to the same result, and ends where an uninterrupted run would.
     ``state`` starts the flow from a given state instead of the scene's initial one (for
     continuation in a parameter); the constraints keep the values of the scene's own
-    initial field. With ``return_state`` the final state is returned too.
+    initial field. With ``return_state`` the final state is returned too. A directory
+    that holds a result is refused unless ``overwrite`` (or ``resume``) is given.
     """
     if scene.scene.model == "sharp":
         from .sharp import run_scene
@@ -317,7 +318,8 @@ def run(scene: Scene, out_dir: str | Path | None = None, progress: bool | None =
     writer = None
     if out_dir is not None:
         attrs, info = result_attrs(setup)
-        writer = ResultWriter(Path(out_dir), attrs, info)
+        writer = ResultWriter(Path(out_dir), attrs, info, overwrite=overwrite,
+                              resume=resume is not None)
     show = scene.output.progress if progress is None else progress
     rec = Recorder(setup, writer, Progress(show, scene.dynamics.t_end, scene.dynamics.tolerance))
     start = None
@@ -334,6 +336,7 @@ def run(scene: Scene, out_dir: str | Path | None = None, progress: bool | None =
         driver = run_imex
     try:
         reason, extra = driver(setup, rec, start)
+        summary = rec.finish(reason, rec.progress.elapsed(), extra)
     except RunFailed as err:
         if rec.last:
             rec.finish(f"failed: {err}", rec.progress.elapsed(), {})
@@ -342,7 +345,9 @@ def run(scene: Scene, out_dir: str | Path | None = None, progress: bool | None =
         if rec.last:
             rec.finish("interrupted", rec.progress.elapsed(), {})
         raise
-    summary = rec.finish(reason, rec.progress.elapsed(), extra)
+    finally:
+        if writer is not None:
+            writer.close()
     return (summary, rec.last["state"]) if return_state else summary
 
 

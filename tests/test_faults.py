@@ -307,9 +307,10 @@ def _garbage(path: Path):
 
 
 def _zero_snapshot_data(path: Path):
-    """Zero the first compressed chunk of snapshots/state (a bad disk block)."""
+    """Zero the compressed data of the first snapshot file's phi (a bad disk block)."""
+    path = min(path.parent.glob("snapshots/*.h5"))
     with h5py.File(path, "r") as f:
-        info = f["snapshots/state"].id.get_chunk_info(0)
+        info = f["phi"].id.get_chunk_info(0)
     data = bytearray(path.read_bytes())
     data[info.byte_offset: info.byte_offset + info.size] = bytes(info.size)
     path.write_bytes(bytes(data))
@@ -346,7 +347,7 @@ def _nan_checkpoint(path: Path):
 
 def _drop_snapshot_times(path: Path):
     with h5py.File(path, "a") as f:
-        del f["snapshots/t"]
+        del f["t"]
 
 
 def _no_scene_text(path: Path):
@@ -358,7 +359,6 @@ CORRUPTIONS = {
     "truncated h5": ("result.h5", _truncate),
     "empty h5": ("result.h5", _zero),
     "garbage h5": ("result.h5", _garbage),
-    "zeroed snapshot data in h5": ("result.h5", _zero_snapshot_data),
     "h5 without snapshot times": ("result.h5", _drop_snapshot_times),
     "truncated summary": ("summary.json", _json_cut),
     "summary not an object": ("summary.json", _json_list),
@@ -406,6 +406,40 @@ def _main(*args) -> tuple[int, str]:
     errors = [ln for ln in err.getvalue().splitlines() if "error" in ln]
     assert len(errors) == (0 if code == 0 else 1), err.getvalue()
     return code, errors[0] if errors else ""
+
+
+@pytest.mark.parametrize("flip", [False, True], ids=["zeroed", "one bit"])
+def test_damaged_snapshot_data_is_reported_by_what_reads_it(copy_of, flip):
+    """Snapshots are read when used (lazily): movie and plot --snapshots report a bad
+    block or a flipped bit (deflate or the Fletcher32 checksum), info still works."""
+    d = copy_of()
+    if flip:
+        path = min(d.glob("snapshots/*.h5"))
+        with h5py.File(path, "r") as f:
+            info = f["phi"].id.get_chunk_info(0)
+        data = bytearray(path.read_bytes())
+        data[info.byte_offset + info.size // 2] ^= 0x10
+        path.write_bytes(bytes(data))
+    else:
+        _zero_snapshot_data(d / "result.h5")
+    before = _digest(d)
+    assert _main("info", d)[0] == 0
+    for args in (["movie", d, "--out", d / "m.gif"], ["plot", d, "--snapshots", "7"]):
+        code, line = _main(*args)
+        assert code == 2 and "snapshots/" in line and "corrupt" in line, line
+    assert _digest(d) == before
+
+
+def test_flipped_bit_in_the_checkpoint_is_reported(copy_of):
+    d = copy_of(summary=False)
+    path = d / "result.h5"
+    with h5py.File(path, "r") as f:
+        info = f["checkpoint/state"].id.get_chunk_info(0)
+    data = bytearray(path.read_bytes())
+    data[info.byte_offset + 8] ^= 0x01
+    path.write_bytes(bytes(data))
+    code, line = _main("run", "--resume", d, "--quiet")
+    assert code == 2 and "corrupt" in line and "result.h5" in line, line
 
 
 @pytest.mark.parametrize("args", [["info"], ["plot"], ["movie"], ["run", "--resume"]],

@@ -23,9 +23,24 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
         with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())
         os.replace(tmp, path)
+        _sync_directory(path.parent)
     finally:
         if tmp.exists():
             tmp.unlink()
+
+
+def _sync_directory(directory: Path) -> None:
+    """Make a rename in ``directory`` durable (a power loss could undo it otherwise)."""
+    try:
+        fd = os.open(directory, os.O_RDONLY)
+    except OSError:
+        return  # not every platform opens directories
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass  # some file systems refuse fsync on a directory; the rename itself is done
+    finally:
+        os.close(fd)
 
 
 def _jsonable(value: Any) -> Any:

@@ -1,16 +1,17 @@
-"""The result directory of a phase-field run: ``result.h5`` and ``summary.json``.
+"""The result directory of a phase-field run (format ``phasefield-vesicle/2``,
+docs/results.md)::
 
-``result.h5`` layout (format ``phasefield-vesicle/1``)::
+    result.h5           the index: scene, grid coordinates, time series, checkpoint, and
+                        phi(t, ...), u(t, ...) as virtual datasets over the snapshot files
+    result.xmf          XDMF sidecar for ParaView ("XDMF Reader")
+    grid.h5             the coordinates and the point list the sidecar needs (written once)
+    snapshots/NNNNNNNNN.h5   one file per snapshot (the accepted step in the name)
+    summary.json        the final figures
 
-    attrs     format, model, geometry, fields, scene_toml
-    grid/     attrs geometry, cells, box, spacing; datasets axis_0, axis_1[, axis_2]
-    series/   one dataset per column (step, t, dt, energy, area, volume, tension,
-              pressure, rate, ...), one row per accepted step
-    snapshots/ t (n,), step (n,), state (n, n_fields, *cells)
-    checkpoint/ state (n_fields, *cells) float64; attrs t, step, dt, multipliers, rejected
-
-The file is rewritten whole under a temporary name and renamed (io/atomic.py), so a
-kill at any moment leaves the previous complete file.
+Each snapshot file is written once, under a temporary name and renamed (io/atomic.py);
+the index, which holds the checkpoint, is rewritten the same way. Writing a snapshot
+costs the same at any count, nothing accumulates in memory, and a kill at any moment
+leaves the previous complete index, its checkpoint and every snapshot it lists.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import contextlib
 import json
 import os
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -26,22 +28,53 @@ import h5py
 import numpy as np
 
 from ..errors import ResultError
+from . import xdmf
 from .atomic import atomic_path, write_json
+from .layout import (
+    AXES,
+    COORDINATES,
+    ENERGY_CONVENTION,
+    FIELDS,
+    FORMAT,
+    LEGACY_FORMATS,
+    UNITS,
+    segment_name,
+    series_info,
+)
+from .legacy import py_value, read_legacy
+from .lock import DirectoryLock
 
-FORMAT = "phasefield-vesicle/1"
+#: Every stored array is checksummed (a flipped bit is reported when read).
+CHECKSUM = {"fletcher32": True}
+#: Snapshots are compressed with deflate, which every HDF5 build (ParaView's too) reads.
+SNAPSHOT_FILTERS = {"compression": "gzip", "compression_opts": 1, "shuffle": True, **CHECKSUM}
+#: Files of a result directory that ``--overwrite`` replaces.
+RESULT_FILES = ("result.h5", "result.xmf", "grid.h5", "summary.json")
+
+
+def holds_result(directory: str | Path) -> bool:
+    """Whether ``directory`` holds (part of) a stored result."""
+    d = Path(directory)
+    return any((d / n).exists() for n in RESULT_FILES) or any(d.glob("snapshots/*.h5"))
 
 
 @dataclass
 class ResultWriter:
-    """Collects a run's series and snapshots and writes them atomically."""
+    """Writes a run's snapshots as they come and its index with the checkpoint.
+
+    ``overwrite`` allows starting in a directory that holds a result (its files are
+    replaced); otherwise that is refused unless the writer continues it (``restore``).
+    """
 
     out_dir: Path
     attrs: dict
     grid: dict
     series: dict[str, list] = field(default_factory=dict)
-    snapshots: list[tuple[int, float, np.ndarray]] = field(default_factory=list)
+    snapshots: list[tuple[int, float]] = field(default_factory=list)  # (step, t) stored
     checkpoint: dict | None = None
-    min_interval: float = 5.0  # seconds between whole-file rewrites
+    min_interval: float = 5.0  # seconds between index rewrites unless forced
+    overwrite: bool = False
+    resume: bool = False
     _last_flush: float = 0.0
 
     def __post_init__(self):
@@ -53,24 +86,47 @@ class ResultWriter:
             probe.unlink()
         except OSError as err:
             raise ResultError(f"{self.out_dir}: cannot write there ({err.strerror})") from None
+        if not self.resume and holds_result(self.out_dir) and not self.overwrite:
+            raise ResultError(f"{self.out_dir}: holds a result already (resume it with "
+                              "--resume, or pass --overwrite to replace it)")
+        self._lock = DirectoryLock(self.out_dir)
         _remove_stale_temporaries(self.out_dir)
+        _remove_stale_temporaries(self.out_dir / "snapshots")
+        if self.overwrite and not self.resume:
+            self._remove_old_result()
+        self.fields = list(self.attrs.get("fields", ["phi"]))
+        self.geometry = self.grid.get("geometry", self.attrs.get("geometry"))
+        if self.grid.get("cells"):
+            self._guard(self._write_grid)
 
     @property
     def path(self) -> Path:
         return self.out_dir / "result.h5"
+
+    @property
+    def coordinates(self) -> dict[str, np.ndarray]:
+        return {name: np.asarray(self.grid[f"axis_{i}"])
+                for i, name in enumerate(AXES.get(self.geometry, ()))}
+
+    def close(self) -> None:
+        """Release the directory lock (the end of the run)."""
+        self._lock.release()
 
     def restore(self, result: Result) -> None:
         """Take over a stored result up to its checkpoint (to resume it)."""
         step = int(result.checkpoint["step"])
         keep = np.asarray(result.series.get("step", []), dtype=float) <= step
         self.series = {k: list(np.asarray(v)[keep]) for k, v in result.series.items()}
-        if result.snapshots is not None:
-            self.snapshots = [
-                (int(s), float(t), np.asarray(x))
-                for s, t, x in zip(result.snapshot_step, result.snapshot_t, result.snapshots,
-                                   strict=True)
-                if s <= step
-            ]
+        self.snapshots = []
+        for i, (s, t) in enumerate(zip(result.snapshot_step, result.snapshot_t, strict=True)):
+            if s <= step:
+                if not (self.out_dir / segment_name(int(s))).exists():  # a format-1 result
+                    self._guard(self._write_segment, int(s), float(t), result.snapshots[i])
+                self.snapshots.append((int(s), float(t)))
+        for path in (self.out_dir / "snapshots").glob("*.h5"):
+            with contextlib.suppress(ValueError, OSError):
+                if int(path.stem) > step:  # written after the checkpoint, before the kill
+                    path.unlink()
         self.checkpoint = dict(result.checkpoint)
 
     def add_row(self, row: dict) -> None:
@@ -78,50 +134,23 @@ class ResultWriter:
             self.series.setdefault(k, []).append(v)
 
     def add_snapshot(self, step: int, t: float, state: np.ndarray) -> None:
-        self.snapshots.append((step, t, np.array(state, dtype=np.float32)))
+        """Write the snapshot file now (atomically); the index lists it at the next flush."""
+        self._guard(self._write_segment, step, t, state)
+        if self.snapshots and self.snapshots[-1][0] == step:
+            self.snapshots.pop()
+        self.snapshots.append((int(step), float(t)))
 
     def set_checkpoint(self, state: np.ndarray, **attrs) -> None:
         self.checkpoint = {"state": np.array(state, dtype=np.float64), **attrs}
 
     def flush(self, force: bool = False) -> None:
-        """Rewrite result.h5 (at most every ``min_interval`` s unless forced)."""
+        """Rewrite the index and the XDMF sidecar (at most every ``min_interval`` s
+        unless forced)."""
         now = time.monotonic()
         if not force and now - self._last_flush < self.min_interval:
             return
-        try:
-            with atomic_path(self.path) as tmp, h5py.File(tmp, "w") as f:
-                self._write(f)
-        except OSError as err:
-            raise ResultError(f"{self.path}: cannot write ({err})") from None
+        self._guard(self._write_index)
         self._last_flush = now
-
-    def _write(self, f: h5py.File) -> None:
-        f.attrs["format"] = FORMAT
-        for k, v in self.attrs.items():
-            f.attrs[k] = v
-        g = f.create_group("grid")
-        for k, v in self.grid.items():
-            if k.startswith("axis_"):
-                g.create_dataset(k, data=v)
-            else:
-                g.attrs[k] = v
-        s = f.create_group("series")
-        for k, v in self.series.items():
-            s.create_dataset(k, data=np.asarray(v, dtype=float))
-        if self.snapshots:
-            sn = f.create_group("snapshots")
-            sn.create_dataset("step", data=[x[0] for x in self.snapshots])
-            sn.create_dataset("t", data=[x[1] for x in self.snapshots])
-            sn.create_dataset(
-                "state", data=np.stack([x[2] for x in self.snapshots]), compression="gzip",
-                compression_opts=4, shuffle=True,
-            )
-        if self.checkpoint is not None:
-            c = f.create_group("checkpoint")
-            c.create_dataset("state", data=self.checkpoint["state"])
-            for k, v in self.checkpoint.items():
-                if k != "state":
-                    c.attrs[k] = v
 
     def write_summary(self, summary: dict) -> None:
         path = self.out_dir / "summary.json"
@@ -129,6 +158,109 @@ class ResultWriter:
             write_json(path, summary)
         except OSError as err:
             raise ResultError(f"{path}: cannot write ({err})") from None
+
+    def _guard(self, write, *args) -> None:
+        try:
+            write(*args)
+        except OSError as err:
+            raise ResultError(f"{self.out_dir}: cannot write ({err})") from None
+
+    def _remove_old_result(self) -> None:
+        for name in RESULT_FILES:
+            with contextlib.suppress(FileNotFoundError):
+                (self.out_dir / name).unlink()
+        for path in self.out_dir.glob("snapshots/*.h5"):
+            path.unlink()
+
+    def _write_grid(self) -> None:
+        with atomic_path(self.out_dir / "grid.h5") as tmp, h5py.File(tmp, "w") as f:
+            f.attrs["format"] = FORMAT
+            write_coordinates(f, self.coordinates)
+            f.create_dataset("points", data=xdmf.points(self.coordinates), **CHECKSUM)
+
+    def _write_segment(self, step: int, t: float, state: np.ndarray) -> None:
+        path = self.out_dir / segment_name(step)
+        path.parent.mkdir(exist_ok=True)
+        with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
+            f.attrs.update({"format": FORMAT, "step": int(step), "t": float(t)})
+            scales = write_coordinates(f, self.coordinates)
+            for name, values in zip(self.fields, state, strict=True):
+                d = f.create_dataset(name, data=np.asarray(values, dtype=np.float32),
+                                     chunks=values.shape, **SNAPSHOT_FILTERS)
+                describe(d, *FIELDS[name], scales)
+
+    def _write_index(self) -> None:
+        with atomic_path(self.path) as tmp, h5py.File(tmp, "w") as f:
+            f.attrs["format"] = FORMAT
+            f.attrs["energy_convention"] = ENERGY_CONVENTION
+            for k, v in UNITS.items():
+                f.attrs[f"unit_{k}"] = v
+            for k, v in self.attrs.items():
+                f.attrs[k] = v
+            g = f.create_group("grid")
+            for k, v in self.grid.items():
+                if not k.startswith("axis_"):
+                    g.attrs[k] = v
+            scales = write_coordinates(f, self.coordinates)
+            self._write_snapshot_index(f, scales)
+            self._write_series(f.create_group("series"))
+            if self.checkpoint is not None:
+                c = f.create_group("checkpoint")
+                c.create_dataset("state", data=self.checkpoint["state"], **CHECKSUM)
+                for k, v in self.checkpoint.items():
+                    if k != "state":
+                        c.attrs[k] = v
+        if not self.grid.get("cells"):
+            return
+        with atomic_path(self.out_dir / "result.xmf") as tmp:
+            tmp.write_text(xdmf.sidecar(self.geometry, self.fields, self.snapshots,
+                                        tuple(self.grid["cells"])))
+
+    def _write_snapshot_index(self, f: h5py.File, scales: list) -> None:
+        steps = np.array([s for s, _ in self.snapshots], dtype=np.int64)
+        t = f.create_dataset("t", data=np.array([t for _, t in self.snapshots], dtype=float))
+        t.make_scale("t")
+        describe(t, *COORDINATES["t"])
+        describe(f.create_dataset("step", data=steps), *COORDINATES["step"], [t])
+        if not len(steps):
+            return
+        cells = tuple(self.grid["cells"])
+        for name in self.fields:
+            layout = h5py.VirtualLayout(shape=(len(steps), *cells), dtype=np.float32)
+            for i, s in enumerate(steps):
+                layout[i] = h5py.VirtualSource(segment_name(int(s)), name, shape=cells)
+            d = f.create_virtual_dataset(name, layout, fillvalue=np.nan)
+            describe(d, *FIELDS[name], [t, *scales])
+
+    def _write_series(self, g: h5py.Group) -> None:
+        if "step" not in self.series:
+            return
+        step = g.create_dataset("step", data=np.asarray(self.series["step"], dtype=float))
+        step.make_scale("step")
+        describe(step, *series_info("step"))
+        for k, v in self.series.items():
+            if k != "step":
+                d = g.create_dataset(k, data=np.asarray(v, dtype=float))
+                describe(d, *series_info(k), [step])
+
+
+def write_coordinates(f: h5py.Group, coordinates: dict[str, np.ndarray]) -> list:
+    """The grid's axes as HDF5 dimension scales with their names and units."""
+    scales = []
+    for name, values in coordinates.items():
+        d = f.create_dataset(name, data=np.asarray(values, dtype=float))
+        d.make_scale(name)
+        describe(d, *COORDINATES[name])
+        scales.append(d)
+    return scales
+
+
+def describe(d: h5py.Dataset, units: str, long_name: str, scales: Sequence = ()) -> None:
+    """Attach ``units``, ``long_name`` and the dimension scales of ``d``'s axes."""
+    d.attrs["units"] = units
+    d.attrs["long_name"] = long_name
+    for axis, scale in enumerate(scales):
+        d.dims[axis].attach_scale(scale)
 
 
 def _remove_stale_temporaries(directory: Path) -> None:
@@ -148,9 +280,37 @@ def _remove_stale_temporaries(directory: Path) -> None:
             tmp.unlink()
 
 
+class Snapshots(Sequence):
+    """The stored states, read from their files one at a time when indexed: item ``i``
+    is an array (n_fields, *cells) of float32; ``np.asarray`` reads them all."""
+
+    def __init__(self, directory: Path, steps: np.ndarray, fields: list[str]):
+        self.directory, self.steps, self.fields = directory, steps, fields
+
+    def __len__(self) -> int:
+        return len(self.steps)
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return np.stack([self[j] for j in range(len(self))[i]])
+        path = self.directory / segment_name(int(self.steps[i]))
+        try:
+            with h5py.File(path, "r") as f:
+                return np.stack([f[name][()] for name in self.fields])
+        except (OSError, KeyError, ValueError) as err:
+            raise ResultError(f"{path}: unreadable or corrupt ({err})") from None
+
+    def __array__(self, dtype=None, copy=None):
+        return self[:].astype(dtype) if dtype is not None else self[:]
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return (len(self), *self[0].shape) if len(self) else (0,)
+
+
 @dataclass
 class Result:
-    """A stored run, read back."""
+    """A stored run, read back (snapshots read lazily)."""
 
     path: Path
     attrs: dict
@@ -158,7 +318,7 @@ class Result:
     series: dict[str, np.ndarray]
     snapshot_t: np.ndarray
     snapshot_step: np.ndarray
-    snapshots: h5py.Dataset | np.ndarray | None
+    snapshots: Snapshots | np.ndarray | None
     checkpoint: dict | None
     summary: dict
 
@@ -172,7 +332,8 @@ class Result:
 
 
 def load_result(directory: str | Path) -> Result:
-    """Read a result directory (raises :class:`ResultError` if missing or corrupt)."""
+    """Read a result directory, validated against its layout (raises
+    :class:`ResultError` naming the file and the part that is missing or corrupt)."""
     directory = Path(directory)
     path = directory / "result.h5"
     if not directory.is_dir():
@@ -181,37 +342,76 @@ def load_result(directory: str | Path) -> Result:
         raise ResultError(f"{path}: missing (did the run start?)")
     try:
         with h5py.File(path, "r") as f:
-            attrs = {k: _py(v) for k, v in f.attrs.items()}
-            grid = {}
-            if "grid" in f:
-                grid = {k: _py(v) for k, v in f["grid"].attrs.items()}
-                grid.update({k: f["grid"][k][()] for k in f["grid"]})
-            series = {k: f["series"][k][()] for k in f["series"]} if "series" in f else {}
-            snaps = f.get("snapshots")
-            snapshot_t = snaps["t"][()] if snaps is not None else np.zeros(0)
-            snapshot_step = snaps["step"][()] if snaps is not None else np.zeros(0, int)
-            states = snaps["state"][()] if snaps is not None else None
-            checkpoint = None
-            if "checkpoint" in f:
-                c = f["checkpoint"]
-                checkpoint = {"state": c["state"][()], **{k: _py(v) for k, v in c.attrs.items()}}
-            extra = {k: f[k] for k in f if k not in {"grid", "series", "snapshots", "checkpoint"}}
-            for k, v in extra.items():  # other models' groups (e.g. the sharp meridian)
-                if isinstance(v, h5py.Group):
-                    attrs[f"group:{k}"] = {n: v[n][()] for n in v if isinstance(v[n], h5py.Dataset)}
-    except (OSError, KeyError, ValueError) as err:
+            fmt = py_value(f.attrs.get("format"))
+            if fmt == FORMAT:
+                parts = _read_index(f, path)
+            elif fmt in LEGACY_FORMATS or fmt is None:  # format 1, or a sharp result
+                parts = read_legacy(f, path)
+            else:
+                raise ResultError(f"{path}: format {fmt!r} is not one this version reads "
+                                  f"({FORMAT}, {', '.join(LEGACY_FORMATS)}); update "
+                                  "phasefield-vesicle to read it")
+    except (OSError, KeyError, ValueError, TypeError) as err:
         raise ResultError(f"{path}: unreadable or corrupt ({err})") from None
-    summary = {}
+    return Result(path, summary=_read_summary(directory), **parts)
+
+
+def _read_index(f: h5py.File, path: Path) -> dict:
+    def corrupt(part: str):
+        raise ResultError(f"{path}: corrupt ({part})")
+
+    attrs = {k: py_value(v) for k, v in f.attrs.items()}
+    for key in ("model", "geometry", "fields"):
+        if key not in attrs:
+            corrupt(f"root attribute {key!r} missing")
+    fields = attrs["fields"]
+    if not isinstance(fields, list) or not set(fields) <= set(FIELDS):
+        corrupt(f"root attribute 'fields' = {fields!r}")
+    if "grid" not in f or attrs["geometry"] not in AXES:
+        corrupt("group 'grid' missing" if "grid" not in f else f"geometry {attrs['geometry']!r}")
+    grid = {k: py_value(v) for k, v in f["grid"].attrs.items()}
+    cells = grid.get("cells")
+    for i, name in enumerate(AXES[attrs["geometry"]]):
+        if name not in f or not isinstance(cells, list) or f[name].shape != (cells[i],):
+            corrupt(f"coordinate {name!r} missing or not of grid.cells {cells}")
+        grid[name] = grid[f"axis_{i}"] = f[name][()]
+    if "series" not in f or ("step" in f["series"] and "t" not in f["series"]):
+        corrupt("group 'series' missing or without t")
+    series = {k: f["series"][k][()] for k in f["series"]}
+    if len({len(v) for v in series.values()}) > 1:
+        corrupt("series columns of different lengths")
+    for key in ("t", "step"):
+        if key not in f:
+            corrupt(f"snapshot {key!r} missing")
+    t, steps = f["t"][()], f["step"][()]
+    if t.shape != steps.shape:
+        corrupt(f"snapshot t {t.shape} and step {steps.shape} disagree")
+    missing = [int(s) for s in steps if not (path.parent / segment_name(int(s))).exists()]
+    if missing:
+        corrupt(f"the snapshot file {segment_name(missing[0])} is missing")
+    checkpoint = None
+    if "checkpoint" in f:
+        c = f["checkpoint"]
+        if "state" not in c or not np.issubdtype(c["state"].dtype, np.floating):
+            corrupt("checkpoint/state missing or not floating point")
+        checkpoint = {"state": c["state"][()], **{k: py_value(v) for k, v in c.attrs.items()}}
+    return {"attrs": attrs, "grid": grid, "series": series, "snapshot_t": t,
+            "snapshot_step": steps, "snapshots": Snapshots(path.parent, steps, fields),
+            "checkpoint": checkpoint}
+
+
+def _read_summary(directory: Path) -> dict:
     spath = directory / "summary.json"
-    if spath.exists():
-        try:
-            summary = json.loads(spath.read_text())
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
-            raise ResultError(f"{spath}: unreadable or corrupt ({err})") from None
-        if not isinstance(summary, dict):
-            raise ResultError(f"{spath}: corrupt (expected a JSON object, got "
-                              f"{type(summary).__name__})")
-    return Result(path, attrs, grid, series, snapshot_t, snapshot_step, states, checkpoint, summary)
+    if not spath.exists():
+        return {}
+    try:
+        summary = json.loads(spath.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise ResultError(f"{spath}: unreadable or corrupt ({err})") from None
+    if not isinstance(summary, dict):
+        raise ResultError(f"{spath}: corrupt (expected a JSON object, got "
+                          f"{type(summary).__name__})")
+    return summary
 
 
 #: What ``run --resume`` reads from the checkpoint besides its state.
@@ -245,12 +445,3 @@ def check_resumable(result: Result) -> None:
     if not np.all(np.isfinite(state)):
         raise ResultError(f"{where} is corrupt (the state is not finite)")
 
-
-def _py(value):
-    if isinstance(value, bytes):
-        return value.decode()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    return value

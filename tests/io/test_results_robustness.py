@@ -61,4 +61,4 @@ def test_unwritable_result_is_a_result_error_and_keeps_the_old_file(tmp_path, mo
     with pytest.raises(ResultError, match="cannot write"):
         w.flush(force=True)
     assert (tmp_path / "result.h5").read_bytes() == old
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["result.h5"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".lock", "result.h5"]

@@ -1,0 +1,73 @@
+"""The names, units and descriptions of what a result directory stores (docs/results.md).
+
+Every dataset carries ``units`` and a one-line ``long_name``; quantities are looked up
+here by name, so the writer, the validator and the openers agree on one table.
+"""
+
+from __future__ import annotations
+
+FORMAT = "phasefield-vesicle/2"
+LEGACY_FORMATS = ("phasefield-vesicle/1",)
+
+ENERGY_CONVENTION = (
+    "W = k (H - C)^2 + kG K, H = (k1 + k2)/2 (sphere: 4 pi k); Helfrich's "
+    "kappa/2 (2H - c0)^2 has kappa = 2 k, c0 = 2 C"
+)
+UNITS = {
+    "length": "R0 = sqrt(A / 4 pi)",
+    "energy": "k (bending modulus of phase B or the only phase)",
+    "time": "tau = R0^3 / (M k), M = 1",
+}
+
+#: Dimension names of the state arrays, slowest axis first (the arrays' C order).
+AXES = {"axisymmetric": ("r", "z"), "3d": ("x", "y", "z")}
+
+FIELDS = {
+    "phi": ("1", "phase field: +1 inside the vesicle, -1 outside, membrane at phi = 0"),
+    "u": ("1", "composition: +1 in phase A, -1 in phase B"),
+}
+
+COORDINATES = {
+    "r": ("R0", "distance from the symmetry axis (cell centres)"),
+    "z": ("R0", "position along the symmetry axis (cell centres)"),
+    "x": ("R0", "cell centre x"),
+    "y": ("R0", "cell centre y"),
+    "t": ("tau", "time of the snapshot"),
+    "step": ("1", "accepted time step"),
+}
+
+#: Time series columns: (units, long_name); columns not listed get ``_series_info``.
+SERIES = {
+    "step": ("1", "accepted time step"),
+    "t": ("tau", "time"),
+    "dt": ("tau", "time step that led to this state"),
+    "energy": ("k", "diffuse energy functional"),
+    "area": ("R0^2", "diffuse area functional"),
+    "volume": ("R0^3", "diffuse volume functional"),
+    "tension": ("k/R0^2", "area multiplier (membrane tension)"),
+    "pressure": ("k/R0^3", "volume multiplier (pressure difference inside - outside)"),
+    "rate": ("1/tau", "relative dissipation rate |dE/dt| / max(|E|, 1)"),
+    "residual": ("1", "relative residual of the equilibrium multipliers"),
+    "neck": ("R0", "estimated neck radius (NaN without a neck)"),
+    "rejected": ("1", "rejected steps so far"),
+}
+
+
+def series_info(name: str) -> tuple[str, str]:
+    """Units and long_name of a time series column (energy parts, multipliers too)."""
+    if name in SERIES:
+        return SERIES[name]
+    if name.startswith("energy_"):
+        return "k", f"energy term {name[7:]}"
+    if name.startswith("multiplier_"):
+        return "1", f"multiplier of the constraint {name[11:]}"
+    return "1", f"constrained quantity {name}"
+
+
+def segment_name(step: int) -> str:
+    """The file of the snapshot at ``step``, relative to the result directory."""
+    return f"snapshots/{step:09d}.h5"
+
+
+__all__ = ["AXES", "COORDINATES", "ENERGY_CONVENTION", "FIELDS", "FORMAT", "LEGACY_FORMATS",
+           "SERIES", "UNITS", "segment_name", "series_info"]
