@@ -174,6 +174,59 @@ def test_sigkill_at_random_moments_then_resume_ends_in_the_uninterrupted_state(t
     assert not list(out.glob(".*.tmp-*")), "half-written temporaries were left behind"
 
 
+KILL_INSIDE = """
+import os, signal, sys
+from phasefield_vesicle import cli
+from phasefield_vesicle.io import results
+
+real = results.describe
+hits = [0]
+
+def describe(d, *args, **kw):
+    real(d, *args, **kw)
+    if d.name == {name!r} and {suffix!r} in d.file.filename:
+        hits[0] += 1
+        if hits[0] == {nth}:
+            os.kill(os.getpid(), signal.SIGKILL)
+
+results.describe = describe
+sys.exit(cli.main(sys.argv[1:]))
+"""
+
+
+@pytest.mark.parametrize("where", ["snapshot append", "index rewrite"])
+def test_sigkill_inside_a_snapshot_append_then_resume(tmp_path, where):
+    """Killed while the snapshot file of step 5 (or the index holding the checkpoint of
+    step 5) is half written: the result reads as of step 4, resumes, and ends in the
+    uninterrupted state."""
+    steps = 8
+    config = tmp_path / "tiny.toml"
+    config.write_text(TINY.format(steps=steps))
+    full = run(load_scene(config), tmp_path / "full")
+    out = tmp_path / "cut"
+    # the index is rewritten at every step here (checkpoint_seconds = 0): the sixth is step 5
+    name, suffix, nth = {"snapshot append": ("/phi", ".000000005.h5.tmp-", 1),
+                         "index rewrite": ("/checkpoint/state", ".result.h5.tmp-", 6)}[where]
+    script = KILL_INSIDE.format(name=name, suffix=suffix, nth=nth)
+    proc = subprocess.run([sys.executable, "-c", script, "run", str(config), "--out", str(out),
+                           "--quiet"], capture_output=True, text=True, env=_env(), timeout=120)
+    assert proc.returncode == -signal.SIGKILL, proc.stderr
+    assert list(out.glob("**/.*.tmp-*")), "the kill did not land inside a write"
+    cut = load_result(out)
+    check_resumable(cut)
+    assert cut.checkpoint["step"] == 4 and list(cut.snapshot_step) == [0, 1, 2, 3, 4]
+    assert np.asarray(cut.snapshots[-1]).shape == (1, 25, 64)
+    resumed = _cli("run", "--resume", out, "--quiet")
+    assert resumed.returncode == 0, resumed.stderr
+    a, b = load_result(tmp_path / "full"), load_result(out)
+    np.testing.assert_array_equal(b.final_state, a.final_state)
+    np.testing.assert_array_equal(b.snapshot_step, a.snapshot_step)
+    np.testing.assert_array_equal(np.asarray(b.snapshots), np.asarray(a.snapshots))
+    np.testing.assert_array_equal(b.series["energy"], a.series["energy"])
+    assert b.summary["energy"] == full["energy"]
+    assert not list(out.glob("**/.*.tmp-*")), "half-written temporaries were left behind"
+
+
 # --------------------------------------------------------------------------- output dir
 
 

@@ -206,7 +206,9 @@ class ResultWriter:
             self._write_series(f.create_group("series"))
             if self.checkpoint is not None:
                 c = f.create_group("checkpoint")
-                c.create_dataset("state", data=self.checkpoint["state"], **CHECKSUM)
+                state = c.create_dataset("state", data=self.checkpoint["state"], **CHECKSUM)
+                describe(state, "1", f"the state ({', '.join(self.fields)}) to resume from, "
+                         "float64")
                 for k, v in self.checkpoint.items():
                     if k != "state":
                         c.attrs[k] = v
