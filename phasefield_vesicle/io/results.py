@@ -226,12 +226,9 @@ class ResultWriter:
         describe(f.create_dataset("step", data=steps), *COORDINATES["step"], [t])
         if not len(steps):
             return
-        cells = tuple(self.grid["cells"])
         for name in self.fields:
-            layout = h5py.VirtualLayout(shape=(len(steps), *cells), dtype=np.float32)
-            for i, s in enumerate(steps):
-                layout[i] = h5py.VirtualSource(segment_name(int(s)), name, shape=cells)
-            d = f.create_virtual_dataset(name, layout, fillvalue=np.nan)
+            d = _virtual_stack(f, name, [segment_name(int(s)) for s in steps],
+                               tuple(self.grid["cells"]))
             describe(d, *FIELDS[name], [t, *scales])
 
     def _write_series(self, g: h5py.Group) -> None:
@@ -244,6 +241,22 @@ class ResultWriter:
             if k != "step":
                 d = g.create_dataset(k, data=np.asarray(v, dtype=float))
                 describe(d, *series_info(k), [step])
+
+
+def _virtual_stack(f: h5py.File, name: str, files: list[str], cells: tuple) -> h5py.Dataset:
+    """``name`` (len(files), *cells) float32, item i mapped to ``files[i]:/name``
+    (through h5py's low-level calls: its VirtualLayout costs 0.15 ms a source)."""
+    dcpl = h5py.h5p.create(h5py.h5p.DATASET_CREATE)
+    dcpl.set_fill_value(np.array(np.nan, dtype=np.float32))
+    space = h5py.h5s.create_simple((len(files), *cells))
+    source = h5py.h5s.create_simple(cells)
+    origin, block = (0,) * len(cells), (1, *cells)
+    for i, file in enumerate(files):
+        space.select_hyperslab((i, *origin), block)
+        dcpl.set_virtual(space, file.encode(), name.encode(), source)
+    space.select_all()
+    return h5py.Dataset(h5py.h5d.create(f.id, name.encode(), h5py.h5t.NATIVE_FLOAT, space,
+                                        dcpl=dcpl))
 
 
 def write_coordinates(f: h5py.Group, coordinates: dict[str, np.ndarray]) -> list:
