@@ -654,24 +654,30 @@ def _check_consistency(scene: Scene) -> None:
 # --------------------------------------------------------------------------- writing
 
 
-def _toml_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(value, list | tuple):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    return repr(value)
-
-
 def dumps(data: dict) -> str:
-    """Write a (two-level) scene dictionary back as TOML text."""
-    lines = []
-    for section, table in data.items():
-        lines.append(f"[{section}]")
-        lines.extend(f"{k} = {_toml_value(v)}" for k, v in table.items() if v is not None)
-        lines.append("")
-    return "\n".join(lines)
+    """A (two-level) scene dictionary as TOML text (tomli-w; keys whose value is None,
+    i.e. derived, are left out). ``tomllib.loads(dumps(d))`` gives ``d`` back."""
+    import tomli_w
+
+    def plain(value: Any) -> Any:
+        if isinstance(value, dict):
+            return {k: plain(v) for k, v in value.items() if v is not None}
+        if isinstance(value, list | tuple):
+            return [plain(v) for v in value]
+        return value
+
+    return tomli_w.dumps(plain(data))
+
+
+def _shown(value: Any) -> str:
+    """A default value as the docs table shows it (TOML, arrays on one line)."""
+    import tomli_w
+
+    if value is None:
+        return "(derived)"
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(_shown(v) for v in value) + "]"
+    return tomli_w.dumps({"v": value})[4:].strip()
 
 
 def scene_to_dict(scene: Scene) -> dict:
@@ -691,7 +697,7 @@ def reference_markdown() -> str:
         out.append("| key | default | unit | allowed | meaning |\n|---|---|---|---|---|")
         for f in dataclasses.fields(cls):
             spec: Spec = f.metadata["spec"]
-            default = "required" if f.default is dataclasses.MISSING else _toml_value(f.default)
+            default = "required" if f.default is dataclasses.MISSING else _shown(f.default)
             if f.default is None:
                 default = "(derived)"
             allowed = spec.describe()

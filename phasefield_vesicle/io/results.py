@@ -345,6 +345,36 @@ class Result:
             return np.asarray(self.snapshots[-1], dtype=float)
         raise ResultError(f"{self.path}: holds no state")
 
+    def state(self, snapshot: int | None = None) -> np.ndarray:
+        """Snapshot ``snapshot`` (negative from the end), or the final state if None."""
+        if snapshot is None:
+            return self.final_state
+        n = 0 if self.snapshots is None else len(self.snapshots)
+        if not -n <= snapshot < n:
+            raise ResultError(f"{self.path}: no snapshot {snapshot} (it holds {n})")
+        return np.asarray(self.snapshots[snapshot])
+
+    def grid_backend(self):
+        """The grid the states live on (grids/: cylindrical or Cartesian backend)."""
+        from ..grids import make_grid
+
+        g = self.grid
+        try:
+            return make_grid(self.attrs.get("geometry", g.get("geometry")),
+                             tuple(int(n) for n in g["cells"]),
+                             tuple(float(b) for b in g["box"]))
+        except (KeyError, TypeError, ValueError) as err:
+            raise ResultError(f"{self.path}: the grid description is corrupt ({err})") from None
+
+    def scene(self):
+        """The stored scene (config.Scene), parsed from its TOML text."""
+        from ..config import scene_from_text
+
+        text = self.attrs.get("scene_toml")
+        if not isinstance(text, str):
+            raise ResultError(f"{self.path}: corrupt (the scene text is missing)")
+        return scene_from_text(text, str(self.path))
+
 
 def load_result(directory: str | Path) -> Result:
     """Read a result directory, validated against its layout (raises

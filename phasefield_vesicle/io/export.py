@@ -1,0 +1,88 @@
+"""``phasefield-vesicle export``: the phi = 0 surface of a stored state as a mesh file.
+
+``.vtu``, ``.ply``, ``.stl``, ``.obj`` through meshio (the ``mesh`` extra), ``.vtp``
+through VTK's vtkXMLPolyDataWriter (meshio does not write it). VTK formats and PLY carry
+the per-vertex ``mean_curvature`` (and ``composition``); STL and OBJ hold the geometry
+only. The file is written under a temporary name and renamed.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..analysis.mesh import SurfaceMesh, surface_mesh
+from ..errors import ResultError, UsageError
+from .atomic import atomic_path
+from .results import Result
+
+FORMATS = ("vtp", "vtu", "ply", "stl", "obj")
+
+
+def export_surface(result: Result, path: str | Path, snapshot: int | None = None) -> Path:
+    """Write the phi = 0 surface of snapshot ``snapshot`` (default: the final state)."""
+    path = Path(path)
+    fmt = path.suffix.lstrip(".").lower()
+    if fmt not in FORMATS:
+        raise UsageError(f"{path}: unknown mesh format (choose one of {', '.join(FORMATS)})")
+    if result.attrs.get("model") == "sharp":
+        raise ResultError(f"{result.path}: a sharp result holds meridians, not fields")
+    state = result.final_state if snapshot is None else _snapshot(result, snapshot)
+    try:
+        mesh = surface_mesh(result.grid_backend(), np.asarray(state, dtype=float))
+    except ValueError as err:
+        raise ResultError(f"{result.path}: {err}") from None
+    with atomic_path(path) as tmp:
+        (_write_vtp if fmt == "vtp" else _write_meshio)(mesh, tmp, fmt)
+    return path
+
+
+def _snapshot(result: Result, i: int) -> np.ndarray:
+    n = 0 if result.snapshots is None else len(result.snapshots)
+    if not -n <= i < n:
+        raise UsageError(f"--snapshot {i}: the result holds {n} snapshots (0 .. {n - 1}, or "
+                         "negative from the end)")
+    return result.snapshots[i]
+
+
+def _write_meshio(mesh: SurfaceMesh, path: Path, fmt: str) -> None:
+    try:
+        import meshio
+    except ImportError:
+        raise UsageError("mesh export needs meshio: pip install 'phasefield-vesicle[mesh]'") \
+            from None
+    data = {} if fmt in ("stl", "obj") else mesh.point_data
+    meshio.write(path, meshio.Mesh(mesh.points, [("triangle", mesh.triangles)],
+                                   point_data=data), file_format={"vtu": "vtu", "ply": "ply",
+                                                                  "stl": "stl",
+                                                                  "obj": "obj"}[fmt])
+
+
+def _write_vtp(mesh: SurfaceMesh, path: Path, fmt: str) -> None:
+    try:
+        from vtkmodules.util.numpy_support import numpy_to_vtk, numpy_to_vtkIdTypeArray
+        from vtkmodules.vtkCommonCore import vtkPoints
+        from vtkmodules.vtkCommonDataModel import vtkCellArray, vtkPolyData
+        from vtkmodules.vtkIOXML import vtkXMLPolyDataWriter
+    except ImportError:
+        raise UsageError("vtp export needs vtk: pip install 'phasefield-vesicle[mesh]'") \
+            from None
+    poly = vtkPolyData()
+    points = vtkPoints()
+    points.SetData(numpy_to_vtk(np.ascontiguousarray(mesh.points), deep=True))
+    poly.SetPoints(points)
+    cells = vtkCellArray()
+    offsets = np.arange(0, 3 * len(mesh.triangles) + 1, 3, dtype=np.int64)
+    cells.SetData(numpy_to_vtkIdTypeArray(offsets, deep=True),
+                  numpy_to_vtkIdTypeArray(mesh.triangles.ravel().astype(np.int64), deep=True))
+    poly.SetPolys(cells)
+    for name, values in mesh.point_data.items():
+        array = numpy_to_vtk(np.ascontiguousarray(values), deep=True)
+        array.SetName(name)
+        poly.GetPointData().AddArray(array)
+    writer = vtkXMLPolyDataWriter()
+    writer.SetFileName(str(path))
+    writer.SetInputData(poly)
+    if not writer.Write():
+        raise OSError(f"{path}: VTK could not write the file")
