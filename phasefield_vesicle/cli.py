@@ -1,4 +1,5 @@
-"""Command line: ``phasefield-vesicle {run, plan, info, plot, check, movie, snapshot} ...``.
+"""Command line: ``phasefield-vesicle {run, plan, info, plot, check, movie, export,
+snapshot} ...``.
 
 Errors in the input (config, arguments, result files) print one line and exit 2; a run
 that fails (blow-up, repeated rejection) exits 3 and keeps its last checkpoint; Ctrl-C
@@ -31,19 +32,22 @@ def cmd_run(args) -> int:
     from .run import resume_run, run
 
     if args.resume:
-        if args.config or args.set:
-            raise UsageError("--resume DIR takes no config and no --set (the scene is in DIR)")
+        if args.config or args.out or args.overwrite:
+            raise UsageError("--resume DIR takes no config, --out or --overwrite (the scene "
+                             "is in DIR; --set may change its stop rules)")
         from .io.results import check_resumable, load_result
 
         check_resumable(load_result(args.resume))
         print(f"{PROG}: resuming {args.resume}", file=sys.stderr)
-        print(format_summary(resume_run(args.resume, progress=False if args.quiet else None)))
+        print(format_summary(resume_run(args.resume, progress=False if args.quiet else None,
+                                        overrides=args.set or ())))
         return 0
     scene = _scene(args)
     out = Path(args.out) if args.out else Path("runs") / scene.name
     print(f"{PROG}: running scene '{scene.name}' ({scene.scene.model}, "
           f"{scene.scene.geometry}) -> {out}", file=sys.stderr)
-    summary = run(scene, out, progress=False if args.quiet else None)
+    summary = run(scene, out, progress=False if args.quiet else None,
+                  overwrite=args.overwrite)
     print(format_summary(summary))
     return 0
 
@@ -109,6 +113,19 @@ def cmd_movie(args) -> int:
     return 0
 
 
+def cmd_export(args) -> int:
+    from .io.export import export_surface
+    from .io.results import load_result
+
+    result = load_result(args.dir)
+    out = Path(args.out) if args.out else Path(args.dir) / (
+        "surface" + ("" if args.snapshot is None else f"-{args.snapshot}") + f".{args.format}")
+    if args.out and out.suffix.lstrip(".") != args.format:
+        raise UsageError(f"--out {out}: the name must end in .{args.format} (--format)")
+    print(export_surface(result, out, snapshot=args.snapshot))
+    return 0
+
+
 def cmd_snapshot(args) -> int:
     from .io.snapshots import DEFAULT_DIR, make_snapshot
 
@@ -159,7 +176,11 @@ def parser() -> argparse.ArgumentParser:
     scene_args(r)
     r.add_argument("--out", help="result directory (default: runs/<scene name>)")
     r.add_argument("--quiet", action="store_true", help="no progress line")
-    r.add_argument("--resume", metavar="DIR", help="continue the interrupted run in DIR")
+    r.add_argument("--resume", metavar="DIR", help="continue the run in DIR: an interrupted "
+                   "one as it was, a finished one with new stop rules given by --set "
+                   "dynamics.max_steps|t_end|wall_limit|tolerance=... (and output keys)")
+    r.add_argument("--overwrite", action="store_true",
+                   help="replace the result in --out DIR (otherwise that is refused)")
     r.set_defaults(func=cmd_run)
 
     pl = sub.add_parser("plan", help="print what a scene will build, and its cost")
@@ -194,6 +215,16 @@ def parser() -> argparse.ArgumentParser:
                     help="at most this many frames, evenly spread over the snapshots")
     mv.add_argument("--dpi", type=int, default=90, help="resolution (default 90)")
     mv.set_defaults(func=cmd_movie)
+
+    ex = sub.add_parser("export", help="write the phi = 0 surface of a stored state as a mesh "
+                        "(mean curvature and composition per vertex)")
+    ex.add_argument("dir", help="result directory")
+    ex.add_argument("--format", choices=("vtp", "vtu", "ply", "stl", "obj"), default="vtp",
+                    help="mesh format (default vtp; stl and obj carry no vertex data)")
+    ex.add_argument("--snapshot", type=int, metavar="N",
+                    help="snapshot N (negative from the end; default: the final state)")
+    ex.add_argument("--out", help="mesh file (default: DIR/surface[-N].FORMAT)")
+    ex.set_defaults(func=cmd_export)
 
     sn = sub.add_parser("snapshot", help="store a regression snapshot of a brief run of a "
                         "scene (tests/regression/snapshots/NAME.json, .npz)")

@@ -309,9 +309,7 @@ def run(scene: Scene, out_dir: str | Path | None = None, progress: bool | None =
     that holds a result is refused unless ``overwrite`` (or ``resume``) is given.
     """
     if scene.scene.model == "sharp":
-        from .sharp import run_scene
-
-        return run_scene(scene, out_dir)
+        return _run_sharp(scene, out_dir, return_state, overwrite)
     setup = build(scene)
     if state is not None:
         setup.state = np.array(state, dtype=float)
@@ -351,20 +349,74 @@ def run(scene: Scene, out_dir: str | Path | None = None, progress: bool | None =
     return (summary, rec.last["state"]) if return_state else summary
 
 
-def resume_run(directory: str | Path, progress: bool | None = None) -> dict:
-    """Continue the interrupted run stored in ``directory`` (``run --resume DIR``)."""
-    from .config import scene_from_text
+def _run_sharp(scene: Scene, out_dir: str | Path | None, return_state: bool,
+               overwrite: bool):
+    """The sharp model's run (sharp/scene.py), into a temporary directory without
+    ``out_dir``; its "state" is the final meridian."""
+    import tempfile
+
     from .errors import ResultError
+    from .io.results import holds_result
+    from .sharp import load_result as load_sharp
+    from .sharp import run_scene
+
+    if out_dir is not None and holds_result(out_dir) and not overwrite:
+        raise ResultError(f"{out_dir}: holds a result already (pass --overwrite to replace it)")
+    with tempfile.TemporaryDirectory() as tmp:
+        where = tmp if out_dir is None else out_dir
+        summary = run_scene(scene, where)
+        return (summary, load_sharp(where)["final"]) if return_state else summary
+
+
+#: What ``run --resume DIR --set`` may change: the stop rules and the output keys.
+RESUMABLE_SETTINGS = {"dynamics.max_steps", "dynamics.t_end", "dynamics.wall_limit",
+               "dynamics.tolerance", "output.every", "output.checkpoint_seconds",
+               "output.progress"}
+
+
+def resume_run(directory: str | Path, progress: bool | None = None,
+               overrides: list[str] | tuple[str, ...] = ()) -> dict:
+    """Continue the run stored in ``directory`` (``run --resume DIR``): an interrupted
+    one as it was, a finished one with new stop rules (``overrides``, only the keys in
+    ``RESUMABLE_SETTINGS``). The summary lists each leg."""
+    import tomllib
+
+    from .config import apply_overrides, dumps, scene_from_dict
+    from .errors import ResultError, UsageError
+    from .io.atomic import write_json
     from .io.results import load_result
 
     result = load_result(directory)
     if result.checkpoint is None:
         raise ResultError(f"{result.path}: holds no checkpoint to resume from")
-    reason = result.summary.get("stop_reason", "")
-    if result.summary and not reason.startswith(("failed", "interrupted")):
-        raise ResultError(f"{directory}: the run already finished ({reason}); nothing to resume")
-    scene = scene_from_text(result.attrs["scene_toml"], str(result.path))
-    return run(scene, directory, progress=progress, resume=result)
+    bad = [o for o in overrides if o.partition("=")[0].strip() not in RESUMABLE_SETTINGS]
+    if bad:
+        raise UsageError(f"--resume --set {bad[0]}: only the stop rules and output keys may "
+                         f"change ({', '.join(sorted(RESUMABLE_SETTINGS))})")
+    previous = result.summary
+    reason = previous.get("stop_reason") or ""
+    if previous and not reason.startswith(("failed", "interrupted")) and not overrides:
+        raise ResultError(f"{directory}: the run already finished ({reason}); continue it "
+                          "with new stop rules, e.g. --set dynamics.max_steps=N")
+    source = str(result.path)
+    scene = result.scene()
+    if overrides:
+        data = apply_overrides(tomllib.loads(scene.text), overrides, source)
+        scene = scene_from_dict(data, source, dumps(data))
+        if any(o.startswith("dynamics.tolerance") for o in overrides):
+            result.checkpoint["steady"] = 0  # counted against the old tolerance
+    summary = run(scene, directory, progress=progress, resume=result)
+    if previous:
+        legs = previous.get("legs") or [_leg(previous, [])]
+        summary["legs"] = [*legs, _leg(summary, list(overrides))]
+        write_json(Path(directory) / "summary.json", summary)
+    return summary
+
+
+def _leg(summary: dict, overrides: list[str]) -> dict:
+    return {"steps": summary.get("steps"), "t_final": summary.get("t_final"),
+            "stop_reason": summary.get("stop_reason"),
+            "wall_seconds": summary.get("wall_seconds"), "set": overrides}
 
 
 def run_imex(setup: Setup, rec: Recorder, start: dict | None = None) -> tuple[str, dict]:

@@ -28,7 +28,7 @@ def export_surface(result: Result, path: str | Path, snapshot: int | None = None
         raise UsageError(f"{path}: unknown mesh format (choose one of {', '.join(FORMATS)})")
     if result.attrs.get("model") == "sharp":
         raise ResultError(f"{result.path}: a sharp result holds meridians, not fields")
-    state = result.final_state if snapshot is None else _snapshot(result, snapshot)
+    state = result.state(snapshot)
     try:
         mesh = surface_mesh(result.grid_backend(), np.asarray(state, dtype=float))
     except ValueError as err:
@@ -36,14 +36,6 @@ def export_surface(result: Result, path: str | Path, snapshot: int | None = None
     with atomic_path(path) as tmp:
         (_write_vtp if fmt == "vtp" else _write_meshio)(mesh, tmp, fmt)
     return path
-
-
-def _snapshot(result: Result, i: int) -> np.ndarray:
-    n = 0 if result.snapshots is None else len(result.snapshots)
-    if not -n <= i < n:
-        raise UsageError(f"--snapshot {i}: the result holds {n} snapshots (0 .. {n - 1}, or "
-                         "negative from the end)")
-    return result.snapshots[i]
 
 
 def _write_meshio(mesh: SurfaceMesh, path: Path, fmt: str) -> None:
