@@ -126,16 +126,25 @@ def timing(kind: str, n: int, counts: list[int], repeats: int = 3) -> list[dict]
     return rows
 
 
+def peak_rss_kib() -> int:
+    """This process's peak resident memory (VmHWM; ru_maxrss would carry the parent's
+    peak over the exec)."""
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1])
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+
+
 def peak_memory(kind: str, n: int, snapshots: int) -> dict:
     """Peak resident memory (MiB) of a fresh process writing ``snapshots`` snapshots the
     way a run does (flush at most every 5 s, forced at the end)."""
     code = f"""
-import resource, sys, tempfile
+import sys, tempfile
 from pathlib import Path
 sys.path.insert(0, {str(Path(__file__).parent)!r})
 import storage as b
 state = b.vesicle_state({n})
-base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+base = b.peak_rss_kib()
 with tempfile.TemporaryDirectory(dir={str(RESULTS.parent)!r}) as tmp:
     w = b.new_writer(Path(tmp), {n}) if {kind!r} == "append-only" else b.OldWriter(Path(tmp))
     for i in range({snapshots}):
@@ -143,7 +152,7 @@ with tempfile.TemporaryDirectory(dir={str(RESULTS.parent)!r}) as tmp:
         w.set_checkpoint(state, t=0.1 * i, step=i)
         w.flush()
     w.flush(force=True)
-    print(base, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+    print(base, b.peak_rss_kib())
 """
     t0 = time.perf_counter()
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
@@ -163,25 +172,26 @@ def main() -> None:
                    help="stored counts for the old writer (each flush rewrites them all)")
     p.add_argument("--memory-cells", type=int, default=48,
                    help="cells per side of the 500-snapshot memory runs (both writers)")
+    p.add_argument("--memory-only", action="store_true", help="only the memory runs")
     args = p.parse_args()
     n = 32 if args.quick else 96
     counts = [1, 10, 100] if args.quick else [1, 10, 100, 1000]
     old_counts = [int(c) for c in args.old_counts.split(",")]
     load = Path("/proc/loadavg").read_text().split()[:3] if Path("/proc/loadavg").exists() else []
-    rows = timing("append-only", n, counts) + timing("old", n, old_counts)
     RESULTS.mkdir(exist_ok=True)
     suffix = "_quick" if args.quick else ""
-    with open(RESULTS / f"storage{suffix}.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    if not args.memory_only:
+        rows = timing("append-only", n, counts) + timing("old", n, old_counts)
+        with open(RESULTS / f"storage{suffix}.csv", "w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+            w.writeheader()
+            w.writerows(rows)
     mem = [peak_memory(kind, args.memory_cells, 500) for kind in ("append-only", "old")]
     with open(RESULTS / f"storage_memory{suffix}.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(mem[0]))
         w.writeheader()
         w.writerows(mem)
-    print(json.dumps({"load_average_at_start": load,
-                      "peak_rss_units": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss}))
+    print(json.dumps({"load_average_at_start": load}))
 
 
 if __name__ == "__main__":

@@ -11,7 +11,7 @@ LEGACY_FORMATS = ("phasefield-vesicle/1",)
 
 ENERGY_CONVENTION = (
     "W = k (H - C)^2 + kG K, H = (k1 + k2)/2 (sphere: 4 pi k); Helfrich's "
-    "kappa/2 (2H - c0)^2 has kappa = 2 k, c0 = 2 C"
+    "kappa/2 (2H - c0)^2 has kappa = k/2, c0 = 2 C"
 )
 UNITS = {
     "length": "R0 = sqrt(A / 4 pi)",
