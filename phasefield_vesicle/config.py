@@ -669,14 +669,14 @@ def dumps(data: dict) -> str:
     return tomli_w.dumps(plain(data))
 
 
-def _shown(value: Any) -> str:
-    """A default value as the docs table shows it (TOML, arrays on one line)."""
+def _toml_value(value: Any) -> str:
+    """One value as a TOML literal on one line (tomli-w; the docs table, the tests)."""
     import tomli_w
 
     if value is None:
         return "(derived)"
     if isinstance(value, list | tuple):
-        return "[" + ", ".join(_shown(v) for v in value) + "]"
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
     return tomli_w.dumps({"v": value})[4:].strip()
 
 
@@ -697,7 +697,7 @@ def reference_markdown() -> str:
         out.append("| key | default | unit | allowed | meaning |\n|---|---|---|---|---|")
         for f in dataclasses.fields(cls):
             spec: Spec = f.metadata["spec"]
-            default = "required" if f.default is dataclasses.MISSING else _shown(f.default)
+            default = "required" if f.default is dataclasses.MISSING else _toml_value(f.default)
             if f.default is None:
                 default = "(derived)"
             allowed = spec.describe()

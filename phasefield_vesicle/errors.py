@@ -20,8 +20,14 @@ class ConfigError(VesicleError):
 
     def __init__(self, source: str, key: str | None, message: str):
         self.source, self.key, self.message = source, key, message
-        where = f"{source}: {key}: " if key else f"{source}: "
+        where = f"{source}: {_printable(key)}: " if key else f"{source}: "
         super().__init__(where + message)
+
+
+def _printable(text: str) -> str:
+    """``text`` with control characters escaped (a key may hold any TOML string, and the
+    message must stay one line)."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 class UsageError(VesicleError):
