@@ -126,8 +126,11 @@ def test_results_without_snapshots_or_of_the_sharp_model(one_phase, tmp_path):
 
     d = tmp_path / "copy"
     shutil.copytree(one_phase, d)
-    with h5py.File(d / "result.h5", "a") as f:
-        del f["snapshots"]
+    with h5py.File(d / "result.h5", "a") as f:  # an index that lists no snapshots
+        for name in ("phi", "t", "step"):
+            del f[name]
+        f.create_dataset("t", data=np.zeros(0))
+        f.create_dataset("step", data=np.zeros(0, dtype=int))
     with pytest.raises(ResultError, match="no snapshots"):
         make_movie(d, tmp_path / "m.gif")
     with h5py.File(d / "result.h5", "a") as f:
