@@ -105,9 +105,10 @@ def cmd_movie(args) -> int:
                              "movies are made from phase-field scenes")
         source = Path(args.run_dir) if args.run_dir else Path("runs") / scene.name
         print(f"{PROG}: running scene '{scene.name}' -> {source}", file=sys.stderr)
-        run(scene, source, progress=False if args.quiet else None)
-    elif args.set or args.run_dir:
-        raise UsageError("--set and --run-dir apply only to a scene file (CONFIG.toml)")
+        run(scene, source, progress=False if args.quiet else None, overwrite=args.overwrite)
+    elif args.set or args.run_dir or args.overwrite:
+        raise UsageError("--set, --run-dir and --overwrite apply only to a scene file "
+                         "(CONFIG.toml)")
     out = make_movie(source, args.out, fps=args.fps, max_frames=args.frames, dpi=args.dpi)
     print(out)
     return 0
@@ -208,6 +209,8 @@ def parser() -> argparse.ArgumentParser:
     mv.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE",
                     help="with CONFIG.toml: override a key (repeatable)")
     mv.add_argument("--quiet", action="store_true", help="no progress line")
+    mv.add_argument("--overwrite", action="store_true",
+                    help="with CONFIG.toml: replace a result already in the run directory")
     mv.add_argument("--out", help="FILE.mp4 or FILE.gif (default: DIR/movie.mp4, or "
                     "DIR/movie.gif without the 'movie' extra)")
     mv.add_argument("--fps", type=int, default=12, help="frames per second (default 12)")

@@ -373,7 +373,12 @@ class Result:
         text = self.attrs.get("scene_toml")
         if not isinstance(text, str):
             raise ResultError(f"{self.path}: corrupt (the scene text is missing)")
-        return scene_from_text(text, str(self.path))
+        scene = scene_from_text(text, str(self.path))
+        if self.grid and list(scene.grid.cells) != list(self.grid.get("cells", [])):
+            raise ResultError(f"{self.path}: corrupt (the scene text is for grid.cells "
+                              f"{list(scene.grid.cells)}, the stored grid has "
+                              f"{self.grid.get('cells')})")
+        return scene
 
 
 def load_result(directory: str | Path) -> Result:
@@ -439,6 +444,9 @@ def _read_index(f: h5py.File, path: Path) -> dict:
         c = f["checkpoint"]
         if "state" not in c or not np.issubdtype(c["state"].dtype, np.floating):
             corrupt("checkpoint/state missing or not floating point")
+        for key in ("t", "step"):
+            if key not in c.attrs or not np.isscalar(py_value(c.attrs[key])):
+                corrupt(f"checkpoint attribute {key!r} missing")
         checkpoint = {"state": c["state"][()], **{k: py_value(v) for k, v in c.attrs.items()}}
     return {"attrs": attrs, "grid": grid, "series": series, "snapshot_t": t,
             "snapshot_step": steps, "snapshots": Snapshots(path.parent, steps, fields),
@@ -456,6 +464,9 @@ def _read_summary(directory: Path) -> dict:
     if not isinstance(summary, dict):
         raise ResultError(f"{spath}: corrupt (expected a JSON object, got "
                           f"{type(summary).__name__})")
+    if "stop_reason" in summary and not isinstance(summary["stop_reason"], str):
+        raise ResultError(f"{spath}: corrupt (stop_reason = "
+                          f"{json.dumps(summary['stop_reason'])}, expected a text)")
     return summary
 
 
