@@ -177,3 +177,40 @@ def test_export_of_a_snapshot_and_bad_format(two_phase, tmp_path, capsys):
     assert cli.main(["export", str(two_phase), "--snapshot", "99", "--out",
                      str(tmp_path / "s.vtp")]) == 2
     assert "no snapshot 99" in capsys.readouterr().err
+
+
+def test_a_3d_result_opens_with_its_axes_in_order(scene_factory, tmp_path):
+    """3D: xarray names (t, x, y, z); VTK's XDMF points put the prolate's long axis on
+    z, and its phi = 0 isosurface and the exported mesh have the summary's area."""
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+
+    out = tmp_path / "3d"
+    cells = (32, 32, 44)
+    summary = run(scene_factory("3d", cells, eps=0.26, initial="prolate", v=0.9,
+                                grid={"box": [3.6, 3.6, 5.0]}, dynamics={"max_steps": 2},
+                                output={"every": 1, "progress": False}), out)
+    res = load_result(out)
+    ds = open_result(out)
+    assert ds.phi.dims == ("t", "x", "y", "z") and ds.phi.shape == (3, *cells)
+    reader = vtk.vtkXdmfReader()
+    reader.SetFileName(str(out / "result.xmf"))
+    reader.UpdateInformation()
+    reader.UpdateTimeStep(res.snapshot_t[-1])
+    grid = reader.GetOutputDataObject(0)
+    pts = vtk_to_numpy(grid.GetPoints().GetData()).reshape(*cells, 3)
+    np.testing.assert_allclose(pts[:, 0, 0, 0], res.grid["axis_0"], atol=1e-6)
+    np.testing.assert_allclose(pts[0, 0, :, 2], res.grid["axis_2"], atol=1e-6)
+    grid.GetPointData().SetActiveScalars("phi")
+    contour = vtk.vtkContourFilter()
+    contour.SetInputData(grid)
+    contour.SetValue(0, 0.0)
+    mass = vtk.vtkMassProperties()
+    mass.SetInputConnection(contour.GetOutputPort())
+    mass.Update()
+    assert mass.GetSurfaceArea() == pytest.approx(summary["area"], rel=0.01)  # 0.46 %
+    assert cli.main(["export", str(out), "--out", str(tmp_path / "s.vtu"),
+                     "--format", "vtu"]) == 0
+    mesh = meshio.read(tmp_path / "s.vtu")
+    z = mesh.points[:, 2]
+    assert np.ptp(z) > 1.8 * np.ptp(mesh.points[:, 0])  # prolate along z
+    assert "mean_curvature" in mesh.point_data
