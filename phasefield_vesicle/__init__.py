@@ -47,10 +47,7 @@ def load_scene(source: str | Path | dict, overrides: list[str] | tuple[str, ...]
     if isinstance(source, dict):
         data = config.apply_overrides(source, overrides, "<dict>")
         return config.scene_from_dict(data, "<dict>", config.dumps(data))
-    path = Path(source)
-    if not path.exists() and path.suffix == "" and path.parent == Path("."):
-        path = config.builtin_config(str(source))
-    return config.load_scene(path, overrides)
+    return config.load_scene(config.scene_path(source), overrides)
 
 
 def run(scene: Scene, out: str | Path | None = None, *, overwrite: bool = False,

@@ -17,14 +17,14 @@ import sys
 import time
 from pathlib import Path
 
-from .config import builtin_config, load_scene
+from .config import builtin_config, load_scene, scene_path, shipped_scenes
 from .errors import UsageError, VesicleError
 
 PROG = "phasefield-vesicle"
 
 
 def _scene(args):
-    config = args.config or builtin_config("default")
+    config = scene_path(args.config) if args.config else builtin_config("default")
     return load_scene(config, args.set or ())
 
 
@@ -168,8 +168,12 @@ def parser() -> argparse.ArgumentParser:
                                 "simulator of lipid vesicles (units: R0, k; see docs).")
     sub = p.add_subparsers(dest="command", required=True)
 
+    p.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    p.epilog = "shipped scenes (usable by name): " + ", ".join(shipped_scenes())
+
     def scene_args(sp):
-        sp.add_argument("config", nargs="?", help="scene TOML (default: the shipped default)")
+        sp.add_argument("config", nargs="?", help="scene TOML, or the name of a shipped "
+                        "scene (default: the shipped default)")
         sp.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE",
                         help="override a key (repeatable)")
 
@@ -252,6 +256,12 @@ def parser() -> argparse.ArgumentParser:
     ck.add_argument("--json", action="store_true", help="the same as JSON")
     ck.set_defaults(func=cmd_check)
     return p
+
+
+def _version() -> str:
+    from . import __version__
+
+    return __version__
 
 
 def main(argv: list[str] | None = None) -> int:

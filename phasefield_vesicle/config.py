@@ -559,7 +559,23 @@ def builtin_config(name: str = "default") -> Path:
     """Path of a scene shipped with the package (``configs/NAME.toml``)."""
     path = Path(str(resources.files("phasefield_vesicle") / "configs" / f"{name}.toml"))
     if not path.exists():
-        raise ConfigError(f"{name}.toml", None, "no such shipped config")
+        raise ConfigError(f"{name}.toml", None, "no such shipped config; shipped: "
+                          + ", ".join(shipped_scenes()))
+    return path
+
+
+def shipped_scenes() -> list[str]:
+    """Names of the scenes shipped with the package (usable wherever a file is)."""
+    folder = Path(str(resources.files("phasefield_vesicle") / "configs"))
+    return sorted(p.stem for p in folder.glob("*.toml"))
+
+
+def scene_path(source: str | Path) -> Path:
+    """A scene file, or the shipped scene of that name (``budding``) if no such file
+    exists and the name has no folder and no suffix."""
+    path = Path(source)
+    if not path.exists() and path.suffix == "" and path.parent == Path("."):
+        return builtin_config(str(source))
     return path
 
 

@@ -32,3 +32,21 @@ def test_the_package_exposes_its_api():
     assert re.fullmatch(r"\d+\.\d+\.\d+.*", pv.__version__)
     assert (Path(pv.__file__).parent / "py.typed").exists()
     assert {"run", "load_scene", "open_result", "load_result"} <= set(pv.__all__)
+
+
+def test_shipped_scenes_by_name_and_version(tmp_path, monkeypatch, capsys):
+    from phasefield_vesicle import __version__, cli
+
+    monkeypatch.chdir(tmp_path)  # any directory
+    with pytest.raises(SystemExit) as stop:
+        cli.main(["--version"])
+    assert stop.value.code == 0 and capsys.readouterr().out.strip().endswith(__version__)
+    assert cli.main(["plan", "sharp_closed"]) == 0
+    assert "sharp-closed-prolate" in capsys.readouterr().out
+    assert cli.main(["plan", "no_such_scene"]) == 2
+    err = capsys.readouterr().err
+    assert "no such shipped config; shipped: budding" in err and len(err.splitlines()) == 1
+    import phasefield_vesicle as pv
+
+    assert pv.load_scene("budding").name == pv.load_scene(
+        Path(pv.__file__).parent / "configs" / "budding.toml").name
