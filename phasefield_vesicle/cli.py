@@ -19,6 +19,7 @@ from pathlib import Path
 
 from .config import builtin_config, load_scene, scene_path, shipped_scenes
 from .errors import UsageError, VesicleError
+from .io.layout import MESH_FORMATS
 
 PROG = "phasefield-vesicle"
 
@@ -119,10 +120,11 @@ def cmd_export(args) -> int:
     from .io.results import load_result
 
     result = load_result(args.dir)
+    fmt = args.format or (Path(args.out).suffix.lstrip(".").lower() if args.out else "vtp")
     out = Path(args.out) if args.out else Path(args.dir) / (
-        "surface" + ("" if args.snapshot is None else f"-{args.snapshot}") + f".{args.format}")
-    if args.out and out.suffix.lstrip(".") != args.format:
-        raise UsageError(f"--out {out}: the name must end in .{args.format} (--format)")
+        "surface" + ("" if args.snapshot is None else f"-{args.snapshot}") + f".{fmt}")
+    if out.suffix.lstrip(".").lower() != fmt:
+        raise UsageError(f"--out {out}: the name must end in .{fmt} (--format)")
     print(export_surface(result, out, snapshot=args.snapshot))
     return 0
 
@@ -226,8 +228,9 @@ def parser() -> argparse.ArgumentParser:
     ex = sub.add_parser("export", help="write the phi = 0 surface of a stored state as a mesh "
                         "(mean curvature and composition per vertex)")
     ex.add_argument("dir", help="result directory")
-    ex.add_argument("--format", choices=("vtp", "vtu", "ply", "stl", "obj"), default="vtp",
-                    help="mesh format (default vtp; stl and obj carry no vertex data)")
+    ex.add_argument("--format", choices=MESH_FORMATS,
+                    help="mesh format (default: --out's suffix, or vtp; stl and obj carry no "
+                    "vertex data)")
     ex.add_argument("--snapshot", type=int, metavar="N",
                     help="snapshot N (negative from the end; default: the final state)")
     ex.add_argument("--out", help="mesh file (default: DIR/surface[-N].FORMAT)")

@@ -5,7 +5,8 @@ A run advances the scene's gradient flow until a stop rule fires:
 * ``steady state``: the relative dissipation rate ||G_proj||^2 / max(|E|, 1) of the
   constrained flow (dynamics/imex.py: ``equilibrium_multipliers``) is below the scene's
   ``tolerance`` for three accepted steps in a row — the same measure for every stepper;
-* ``t_end``, ``max_steps`` or ``wall_limit`` (wall-clock seconds, over all resumes) reached;
+* ``t_end``, ``max_steps`` or ``wall_limit`` (wall-clock seconds, over all resumes) reached
+  (``resume_run`` continues such a run with new stop rules);
 * ``interrupted`` (Ctrl-C) or ``failed`` (repeated rejection, NaN): the last good state
   is kept as the checkpoint and the run exits non-zero.
 """
@@ -333,8 +334,17 @@ def run(scene: Scene, out_dir: str | Path | None = None, progress: bool | None =
     else:
         driver = run_imex
     try:
+        summary = _drive(driver, setup, rec, start)
+    finally:
+        if writer is not None:
+            writer.close()  # the directory lock
+    return (summary, rec.last["state"]) if return_state else summary
+
+
+def _drive(driver, setup: Setup, rec: Recorder, start: dict | None) -> dict:
+    """Run the loop; a failed or interrupted run still stores its last state."""
+    try:
         reason, extra = driver(setup, rec, start)
-        summary = rec.finish(reason, rec.progress.elapsed(), extra)
     except RunFailed as err:
         if rec.last:
             rec.finish(f"failed: {err}", rec.progress.elapsed(), {})
@@ -343,10 +353,7 @@ def run(scene: Scene, out_dir: str | Path | None = None, progress: bool | None =
         if rec.last:
             rec.finish("interrupted", rec.progress.elapsed(), {})
         raise
-    finally:
-        if writer is not None:
-            writer.close()
-    return (summary, rec.last["state"]) if return_state else summary
+    return rec.finish(reason, rec.progress.elapsed(), extra)
 
 
 def _run_sharp(scene: Scene, out_dir: str | Path | None, return_state: bool,
@@ -370,8 +377,8 @@ def _run_sharp(scene: Scene, out_dir: str | Path | None, return_state: bool,
 
 #: What ``run --resume DIR --set`` may change: the stop rules and the output keys.
 RESUMABLE_SETTINGS = {"dynamics.max_steps", "dynamics.t_end", "dynamics.wall_limit",
-               "dynamics.tolerance", "output.every", "output.checkpoint_seconds",
-               "output.progress"}
+                      "dynamics.tolerance", "output.every", "output.checkpoint_seconds",
+                      "output.progress"}
 
 
 def resume_run(directory: str | Path, progress: bool | None = None,

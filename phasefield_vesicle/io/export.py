@@ -15,17 +15,17 @@ import numpy as np
 from ..analysis.mesh import SurfaceMesh, surface_mesh
 from ..errors import ResultError, UsageError
 from .atomic import atomic_path
+from .layout import MESH_FORMATS
 from .results import Result
-
-FORMATS = ("vtp", "vtu", "ply", "stl", "obj")
 
 
 def export_surface(result: Result, path: str | Path, snapshot: int | None = None) -> Path:
     """Write the phi = 0 surface of snapshot ``snapshot`` (default: the final state)."""
     path = Path(path)
     fmt = path.suffix.lstrip(".").lower()
-    if fmt not in FORMATS:
-        raise UsageError(f"{path}: unknown mesh format (choose one of {', '.join(FORMATS)})")
+    if fmt not in MESH_FORMATS:
+        raise UsageError(f"{path}: unknown mesh format (choose one of "
+                         f"{', '.join(MESH_FORMATS)})")
     if result.attrs.get("model") == "sharp":
         raise ResultError(f"{result.path}: a sharp result holds meridians, not fields")
     state = result.state(snapshot)

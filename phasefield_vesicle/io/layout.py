@@ -64,10 +64,14 @@ def series_info(name: str) -> tuple[str, str]:
     return "1", f"constrained quantity {name}"
 
 
+#: What ``export`` writes the phi = 0 surface as (io/export.py).
+MESH_FORMATS = ("vtp", "vtu", "ply", "stl", "obj")
+
+
 def segment_name(step: int) -> str:
     """The file of the snapshot at ``step``, relative to the result directory."""
     return f"snapshots/{step:09d}.h5"
 
 
-__all__ = ["AXES", "COORDINATES", "ENERGY_CONVENTION", "FIELDS", "FORMAT", "LEGACY_FORMATS",
+__all__ = ["AXES", "COORDINATES", "ENERGY_CONVENTION", "FIELDS", "FORMAT", "LEGACY_FORMATS", "MESH_FORMATS",
            "SERIES", "UNITS", "segment_name", "series_info"]
