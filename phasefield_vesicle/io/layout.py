@@ -73,5 +73,5 @@ def segment_name(step: int) -> str:
     return f"snapshots/{step:09d}.h5"
 
 
-__all__ = ["AXES", "COORDINATES", "ENERGY_CONVENTION", "FIELDS", "FORMAT", "LEGACY_FORMATS", "MESH_FORMATS",
-           "SERIES", "UNITS", "segment_name", "series_info"]
+__all__ = ["AXES", "COORDINATES", "ENERGY_CONVENTION", "FIELDS", "FORMAT", "LEGACY_FORMATS",
+           "MESH_FORMATS", "SERIES", "UNITS", "segment_name", "series_info"]
