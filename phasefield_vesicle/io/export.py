@@ -45,10 +45,9 @@ def _write_meshio(mesh: SurfaceMesh, path: Path, fmt: str) -> None:
         raise UsageError("mesh export needs meshio: pip install 'phasefield-vesicle[mesh]'") \
             from None
     data = {} if fmt in ("stl", "obj") else mesh.point_data
+    options = {"binary": True} if fmt == "stl" else {}
     meshio.write(path, meshio.Mesh(mesh.points, [("triangle", mesh.triangles)],
-                                   point_data=data), file_format={"vtu": "vtu", "ply": "ply",
-                                                                  "stl": "stl",
-                                                                  "obj": "obj"}[fmt])
+                                   point_data=data), file_format=fmt, **options)
 
 
 def _write_vtp(mesh: SurfaceMesh, path: Path, fmt: str) -> None:
