@@ -5,6 +5,7 @@ verbatim in what it does: every snapshot in memory, the whole file rewritten).
 
     python benchmarks/storage.py                 # 96^3 two-phase, counts 1 10 100 1000
     python benchmarks/storage.py --quick         # 32^3, counts 1 10 100 (a minute)
+    python benchmarks/storage.py --memory-only --memory-cells 96 --memory-writers append-only
 
 Writes benchmarks/results/storage.csv (and storage_memory.csv).
 """
@@ -173,6 +174,8 @@ def main() -> None:
     p.add_argument("--memory-cells", type=int, default=48,
                    help="cells per side of the 500-snapshot memory runs (both writers)")
     p.add_argument("--memory-only", action="store_true", help="only the memory runs")
+    p.add_argument("--memory-writers", default="append-only,old",
+                   help="which writers the memory runs use")
     args = p.parse_args()
     n = 32 if args.quick else 96
     counts = [1, 10, 100] if args.quick else [1, 10, 100, 1000]
@@ -186,10 +189,14 @@ def main() -> None:
             w = csv.DictWriter(fh, fieldnames=list(rows[0]))
             w.writeheader()
             w.writerows(rows)
-    mem = [peak_memory(kind, args.memory_cells, 500) for kind in ("append-only", "old")]
-    with open(RESULTS / f"storage_memory{suffix}.csv", "w", newline="") as fh:
+    mem = [peak_memory(kind, args.memory_cells, 500)
+           for kind in args.memory_writers.split(",")]
+    path = RESULTS / f"storage_memory{suffix}.csv"
+    new = not path.exists()
+    with open(path, "a", newline="") as fh:  # rows of several invocations accumulate
         w = csv.DictWriter(fh, fieldnames=list(mem[0]))
-        w.writeheader()
+        if new:
+            w.writeheader()
         w.writerows(mem)
     print(json.dumps({"load_average_at_start": load}))
 

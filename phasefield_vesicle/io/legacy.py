@@ -3,15 +3,13 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import h5py
 import numpy as np
 
 from .layout import AXES
 
 
-def read_legacy(f: h5py.File, path: Path) -> dict:
+def read_legacy(f: h5py.File) -> dict:
     """The parts of a :class:`~phasefield_vesicle.io.results.Result` from an open file."""
     attrs = {k: py_value(v) for k, v in f.attrs.items()}
     grid = {}

@@ -318,10 +318,6 @@ class Snapshots(Sequence):
     def __array__(self, dtype=None, copy=None):
         return self[:].astype(dtype) if dtype is not None else self[:]
 
-    @property
-    def shape(self) -> tuple[int, ...]:
-        return (len(self), *self[0].shape) if len(self) else (0,)
-
 
 @dataclass
 class Result:
@@ -396,7 +392,7 @@ def load_result(directory: str | Path) -> Result:
             if fmt == FORMAT:
                 parts = _read_index(f, path)
             elif fmt in LEGACY_FORMATS or fmt is None:  # format 1, or a sharp result
-                parts = read_legacy(f, path)
+                parts = read_legacy(f)
             else:
                 raise ResultError(f"{path}: format {fmt!r} is not one this version reads "
                                   f"({FORMAT}, {', '.join(LEGACY_FORMATS)}); update "
