@@ -106,7 +106,7 @@ def relax(name: str, eps: float, runs: Path, eps_per_h: float = EPS_PER_H) -> tu
     out = runs / tag
     if not _finished(out, sc):
         t = time.perf_counter()
-        run(sc, out)
+        run(sc, out, overwrite=True)  # a different or unfinished run is replaced
         return out, time.perf_counter() - t
     return out, float(load_result(out).summary.get("wall_seconds", float("nan")))
 
