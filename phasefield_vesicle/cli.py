@@ -274,6 +274,9 @@ def main(argv: list[str] | None = None) -> int:
     except VesicleError as err:
         print(f"{PROG}: error: {err}", file=sys.stderr)
         return err.exit_code
+    except BrokenPipeError:  # the reader went away (``info DIR | head``): nothing to say
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except KeyboardInterrupt:
         print(f"\n{PROG}: interrupted; the last checkpoint is kept", file=sys.stderr)
         time.sleep(0)

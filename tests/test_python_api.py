@@ -50,3 +50,19 @@ def test_shipped_scenes_by_name_and_version(tmp_path, monkeypatch, capsys):
 
     assert pv.load_scene("budding").name == pv.load_scene(
         Path(pv.__file__).parent / "configs" / "budding.toml").name
+
+
+def test_a_closed_pipe_is_not_an_error(tmp_path):
+    """``info DIR | head``: the reader leaves before the output is written."""
+    import os
+    import subprocess
+    import sys
+
+    legacy = Path(__file__).parent / "io" / "data" / "legacy-v1"
+    read, write = os.pipe()
+    os.close(read)
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).parents[1])}
+    proc = subprocess.run([sys.executable, "-m", "phasefield_vesicle", "info", str(legacy)],
+                          stdout=write, stderr=subprocess.PIPE, text=True, env=env, timeout=60)
+    os.close(write)
+    assert proc.returncode == 0 and proc.stderr == "", proc.stderr
