@@ -130,7 +130,7 @@ def cmd_export(args) -> int:
 
 
 def cmd_snapshot(args) -> int:
-    from .io.snapshots import DEFAULT_DIR, make_snapshot
+    from .regression import DEFAULT_DIR, make_snapshot
 
     for path in make_snapshot(args.config, args.set or (), args.dir or DEFAULT_DIR,
                               steps=args.steps):

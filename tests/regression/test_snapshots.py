@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from phasefield_vesicle.io import snapshots as snap
-from phasefield_vesicle.io.snapshots import (
+from phasefield_vesicle import regression as snap
+from phasefield_vesicle.regression import (
     Tolerance,
     check_snapshot,
     compare,

@@ -33,9 +33,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import Scene, load_scene
-from ..errors import ConfigError, ResultError
-from .atomic import atomic_path, write_json
+from .config import Scene, load_scene
+from .errors import ConfigError, ResultError
+from .io.atomic import atomic_path, write_json
 
 FORMAT = "phasefield-vesicle-snapshot/1"
 DEFAULT_DIR = Path("tests") / "regression" / "snapshots"
@@ -126,8 +126,8 @@ def brief_overrides(scene: Scene, steps: int = STEPS) -> list[str]:
     """
     if scene.scene.model == "sharp":
         return []
-    from ..scene import default_box
-    from ..shapes import initial_meridian
+    from .scene import default_box
+    from .shapes import initial_meridian
 
     g, m = scene.grid, scene.membrane
     target = AXISYMMETRIC_CELLS if scene.scene.geometry == "axisymmetric" else CARTESIAN_CELLS
@@ -168,7 +168,7 @@ def brief_overrides(scene: Scene, steps: int = STEPS) -> list[str]:
 def _coarse_box(scene: Scene, meridian, cells, box):
     """(box, eps) with eps >= 2.2 h on ``cells``: ``box`` as given, or (``None``) the
     default box, which grows with eps (a fixed point); (None, None) if there is none."""
-    from ..scene import default_box
+    from .scene import default_box
 
     eps = scene.grid.interface_width
     if box is not None:
@@ -187,8 +187,8 @@ def _coarse_box(scene: Scene, meridian, cells, box):
 
 def _builds(scene: Scene, overrides: list[str]) -> bool:
     """Whether the scene with ``overrides`` validates and builds (shape fits the box)."""
-    from ..config import apply_overrides, scene_from_dict, scene_to_dict
-    from ..scene import build
+    from .config import apply_overrides, scene_from_dict, scene_to_dict
+    from .scene import build
 
     try:
         data = apply_overrides(scene_to_dict(scene), overrides, scene.source)
@@ -205,7 +205,7 @@ def _round(x: float) -> float:
 
 
 def _toml(value) -> str:
-    from ..config import _toml_value
+    from .config import _toml_value
 
     return _toml_value(value)
 
@@ -221,8 +221,8 @@ def brief_run(config: str | Path, overrides: Iterable[str]) -> tuple[dict, np.nd
                                                                     Scene]:
     """Run ``config`` with ``overrides``; return its summary, final state (None for the
     sharp model) and scene. Writes only to a temporary directory."""
-    from ..io.results import load_result
-    from ..run import run
+    from .io.results import load_result
+    from .run import run
 
     scene = load_scene(config, list(overrides))
     with tempfile.TemporaryDirectory(prefix="pfv-snapshot-") as tmp:
