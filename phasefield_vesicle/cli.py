@@ -133,7 +133,7 @@ def cmd_snapshot(args) -> int:
     from .regression import DEFAULT_DIR, make_snapshot
 
     for path in make_snapshot(args.config, args.set or (), args.dir or DEFAULT_DIR,
-                              steps=args.steps):
+                              steps=args.steps, update=args.update):
         print(path)
     return 0
 
@@ -243,6 +243,8 @@ def parser() -> argparse.ArgumentParser:
                     help="override a key (repeatable; stored in the snapshot)")
     sn.add_argument("--dir", help="where to store it (default: tests/regression/snapshots)")
     sn.add_argument("--steps", type=int, default=10, help="accepted steps of the brief run")
+    sn.add_argument("--update", action="store_true", help="replace an existing snapshot "
+                    "(otherwise refused, naming the figures that would change)")
     sn.set_defaults(func=cmd_snapshot)
 
     ck = sub.add_parser("check", help="check a stored state against the jump conditions "

@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from .config import Scene, load_scene
-from .errors import ConfigError, ResultError
+from .errors import ConfigError, ResultError, UsageError
 from .io.atomic import atomic_path, write_json
 
 FORMAT = "phasefield-vesicle-snapshot/1"
@@ -282,12 +282,14 @@ def _relative(config: Path, base: Path) -> str:
 
 def make_snapshot(config: str | Path, overrides: Iterable[str] = (),
                   directory: str | Path = DEFAULT_DIR, steps: int = STEPS,
-                  name: str | None = None) -> list[Path]:
+                  name: str | None = None, update: bool = False) -> list[Path]:
     """Run ``config`` briefly and store its snapshot in ``directory``; returns the paths.
 
     ``overrides`` are the user's (kept in the snapshot and re-applied); the brief-run
     overrides are derived and stored after them. Paths in the snapshot are relative to
     the directory two levels above ``directory`` (the repository root for the default).
+    An existing snapshot is replaced only with ``update``; otherwise the error says
+    which figures would change.
     """
     config = Path(config)
     directory = Path(directory)
@@ -310,6 +312,9 @@ def make_snapshot(config: str | Path, overrides: Iterable[str] = (),
         "figures": figures(summary),
         "fields": None,
     }
+    existing = directory / f"{name}.json"
+    if existing.exists() and not update:
+        _refuse_replacing(existing, meta, state)
     paths = []
     try:
         directory.mkdir(parents=True, exist_ok=True)
@@ -326,6 +331,15 @@ def make_snapshot(config: str | Path, overrides: Iterable[str] = (),
         raise ResultError(f"{directory}: cannot write the snapshot ({err})") from None
     paths.insert(0, directory / f"{name}.json")
     return paths
+
+
+def _refuse_replacing(path: Path, meta: dict, state: np.ndarray | None) -> None:
+    old = load_snapshot(path)
+    lines = compare(old.meta["figures"], meta["figures"], old.fields,
+                    None if state is None else downsample(state), meta["model"])
+    change = (f"it would change {len(lines)} figure{'s' if len(lines) != 1 else ''}: "
+              + "; ".join(lines)) if lines else "no figure would change"
+    raise UsageError(f"{path}: exists ({change}); pass --update to replace it")
 
 
 def _root_of(directory: Path) -> Path:
@@ -427,11 +441,11 @@ def format_report(path: str | Path, lines: list[str]) -> str:
     snap = Path(path)
     head = (f"regression snapshot {snap.name} no longer matches ({len(lines)} "
             f"difference{'s' if len(lines) != 1 else ''}):")
-    command = "phasefield-vesicle snapshot CONFIG"
+    command = "phasefield-vesicle snapshot CONFIG --update"
     with contextlib.suppress(ResultError, KeyError):
         meta = load_snapshot(snap).meta
         sets = "".join(f" --set {shlex.quote(o)}" for o in meta.get("overrides", []))
-        command = f"phasefield-vesicle snapshot {meta['config']}{sets}"
+        command = f"phasefield-vesicle snapshot {meta['config']}{sets} --update"
     tail = (f"If the change of physics is intended, regenerate it (from the repository "
             f"root): {command}   (tolerances: tests/regression/README.md)")
     return "\n".join([head, *("  " + line for line in lines), tail])

@@ -216,3 +216,16 @@ def test_cli_snapshot(tmp_path, capsys):
     printed = capsys.readouterr().out.split()
     assert [Path(p).name for p in printed] == ["default.json", "default.npz"]
     assert cli.main(["snapshot", str(tmp_path / "missing.toml"), "--dir", str(tmp_path)]) == 2
+    capsys.readouterr()
+    stored = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    # an existing snapshot is not replaced unless asked; the refusal names what would move
+    base = ["snapshot", str(ROOT / "configs" / "default.toml"), "--dir", str(tmp_path)]
+    assert cli.main([*base, "--steps", "2"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "(no figure would change); pass --update" in err[0]
+    assert cli.main([*base, "--steps", "3"]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert "it would change" in line and "steps: stored 2, now 3" in line
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == stored
+    assert cli.main([*base, "--steps", "3", "--update"]) == 0
+    assert json.loads((tmp_path / "default.json").read_text())["figures"]["steps"] == 3
