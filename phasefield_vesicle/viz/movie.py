@@ -73,15 +73,6 @@ class Frame:
 # --------------------------------------------------------------------------- geometry
 
 
-def _grid(result: Result):
-    from ..grids import make_grid
-
-    g = result.grid
-    try:
-        return make_grid(result.attrs.get("geometry", g.get("geometry")),
-                         tuple(int(n) for n in g["cells"]), tuple(float(b) for b in g["box"]))
-    except (KeyError, TypeError, ValueError) as err:
-        raise ResultError(f"{result.path}: the grid description is corrupt ({err})") from None
 
 
 def _axisymmetric_frame(grid, state: np.ndarray, two_phase: bool):
@@ -135,7 +126,7 @@ def _frames(result: Result, max_frames: int) -> list[Frame]:
     steps = np.asarray(result.snapshot_step)
     if len(t_all) != n or len(steps) != n:
         raise ResultError(f"{result.path}: snapshots/t, step and state disagree in length")
-    grid = _grid(result)
+    grid = result.grid_backend()
     fields = result.attrs.get("fields") or []
     two_phase = "u" in fields and states.shape[1] > 1
     if tuple(states.shape[2:]) != tuple(grid.shape):

@@ -51,9 +51,8 @@ def surface_axes(ax, result: Result, state: np.ndarray, title: str = "") -> None
     """The phi = 0 isosurface of a 3D result, coloured by composition if it has one."""
     from ..analysis.interpolate import sample_on_surface
     from ..analysis.surface import isosurface
-    from ..grids import CartesianBackend
 
-    grid = CartesianBackend(tuple(result.grid["cells"]), tuple(result.grid["box"]))
+    grid = result.grid_backend()
     verts, faces = isosurface(grid, state[0])
     if len(state) > 1:
         u = np.clip(sample_on_surface(grid, state[1], verts, order=1), -1, 1)
