@@ -31,11 +31,15 @@ from .scene import Setup, build
 
 
 class Progress:
-    """One status line on stderr with an ETA from t / t_end or the decay of the rate."""
+    """One status line on stderr with an ETA from t / t_end or the decay of the rate:
+    rewritten in place on a terminal, one line every ``log_interval`` s into a file."""
 
-    def __init__(self, enabled: bool, t_end: float, tolerance: float, stream=sys.stderr):
+    def __init__(self, enabled: bool, t_end: float, tolerance: float, stream=sys.stderr,
+                 log_interval: float = 10.0):
         self.enabled = enabled and stream is not None
         self.t_end, self.tol, self.stream = t_end, tolerance, stream
+        self.terminal = self.enabled and bool(getattr(stream, "isatty", lambda: False)())
+        self.interval = 0.5 if self.terminal else log_interval
         self.start = time.monotonic()
         self.first_rate: float | None = None
         self._last = 0.0
@@ -61,20 +65,20 @@ class Progress:
             return
         now = time.monotonic()
         frac = self.fraction(t, rate)
-        if not force and now - self._last < 0.5:
+        if not force and now - self._last < self.interval:
             return
         self._last = now
         elapsed = now - self.start
         eta = f"{elapsed * (1 - frac) / frac:.0f} s" if frac > 0.02 else "--"
         line = (
-            f"\r  {100 * frac:5.1f}%  step {step}  t = {t:.4g}  E = {energy:.6f} k  "
-            f"rate = {rate:.2e}  elapsed {elapsed:.0f} s  ETA {eta}   "
+            f"  {100 * frac:5.1f}%  step {step}  t = {t:.4g}  E = {energy:.6f} k  "
+            f"rate = {rate:.2e}  elapsed {elapsed:.0f} s  ETA {eta}"
         )
-        self.stream.write(line)
+        self.stream.write(f"\r{line}   " if self.terminal else f"{line}\n")
         self.stream.flush()
 
     def close(self):
-        if self.enabled:
+        if self.terminal:
             self.stream.write("\n")
             self.stream.flush()
 

@@ -97,3 +97,28 @@ def test_spontaneous_curvature_profile(scene_factory):
     assert c.max() == pytest.approx(1.5, rel=1e-3) and c.min() < 1e-3
     with pytest.raises(ConfigError, match=r"membrane\.spontaneous_curvature_profile"):
         build(scene_factory(**kw, membrane={"spontaneous_curvature_profile": "__import__('os')"}))
+
+
+def test_progress_into_a_log_file_is_one_line_per_update_without_carriage_returns():
+    import io
+
+    from phasefield_vesicle.run import Progress
+
+    log = io.StringIO()  # not a terminal
+    p = Progress(True, t_end=1.0, tolerance=1e-6, stream=log, log_interval=0.0)
+    for step in range(3):
+        p.update(step, 0.1 * step, 1.0, 1e-3)
+    p.close()
+    lines = log.getvalue().splitlines()
+    assert "\r" not in log.getvalue() and len(lines) == 3
+    assert all(line.startswith("  ") and "step" in line for line in lines)
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    tty = Terminal()
+    p = Progress(True, t_end=1.0, tolerance=1e-6, stream=tty)
+    p.update(0, 0.0, 1.0, 1e-3, force=True)
+    p.close()
+    assert tty.getvalue().startswith("\r") and tty.getvalue().endswith("\n")
