@@ -214,3 +214,18 @@ def test_a_3d_result_opens_with_its_axes_in_order(scene_factory, tmp_path):
     z = mesh.points[:, 2]
     assert np.ptp(z) > 1.8 * np.ptp(mesh.points[:, 0])  # prolate along z
     assert "mean_curvature" in mesh.point_data
+
+
+def test_a_format_1_result_resumes_into_the_new_layout(tmp_path, capsys):
+    import shutil
+
+    d = tmp_path / "old"
+    shutil.copytree(LEGACY, d)
+    old = load_result(d)
+    assert cli.main(["run", "--resume", str(d), "--set", "dynamics.max_steps=5",
+                     "--quiet"]) == 0
+    new = load_result(d)
+    assert new.attrs["format"] == FORMAT and new.summary["steps"] == 5
+    np.testing.assert_array_equal(new.series["energy"][:4], old.series["energy"])
+    np.testing.assert_array_equal(np.asarray(new.snapshots)[:4], np.asarray(old.snapshots))
+    assert list(new.snapshot_step) == [0, 1, 2, 3, 4, 5]
