@@ -262,7 +262,7 @@ def certify(directory: str | Path, factors: tuple[float, ...] = FACTORS,
         if not _reusable(out, sc):
             setup = build(sc)
             warm = carry_state(grid0, state0, widths, setup.grid, _widths(sc))
-            run(sc, out, progress=progress, state=warm)
+            run(sc, out, progress=progress, state=warm, overwrite=True)
         summary = load_result(out).summary
         levels.append(Level(f, *_eps_xi(_widths(sc)), tuple(sc.grid.cells), out,
                             check_result(out, band=None if band is None else band * f),

@@ -1,4 +1,5 @@
-"""Command line: ``phasefield-vesicle {run, plan, info, plot, check, movie, snapshot} ...``.
+"""Command line: ``phasefield-vesicle {run, plan, info, plot, check, movie, export,
+snapshot} ...``.
 
 Errors in the input (config, arguments, result files) print one line and exit 2; a run
 that fails (blow-up, repeated rejection) exits 3 and keeps its last checkpoint; Ctrl-C
@@ -16,14 +17,15 @@ import sys
 import time
 from pathlib import Path
 
-from .config import builtin_config, load_scene
+from .config import builtin_config, load_scene, scene_path, shipped_scenes
 from .errors import UsageError, VesicleError
+from .io.layout import MESH_FORMATS
 
 PROG = "phasefield-vesicle"
 
 
 def _scene(args):
-    config = args.config or builtin_config("default")
+    config = scene_path(args.config) if args.config else builtin_config("default")
     return load_scene(config, args.set or ())
 
 
@@ -31,19 +33,22 @@ def cmd_run(args) -> int:
     from .run import resume_run, run
 
     if args.resume:
-        if args.config or args.set:
-            raise UsageError("--resume DIR takes no config and no --set (the scene is in DIR)")
+        if args.config or args.out or args.overwrite:
+            raise UsageError("--resume DIR takes no config, --out or --overwrite (the scene "
+                             "is in DIR; --set may change its stop rules)")
         from .io.results import check_resumable, load_result
 
         check_resumable(load_result(args.resume))
         print(f"{PROG}: resuming {args.resume}", file=sys.stderr)
-        print(format_summary(resume_run(args.resume, progress=False if args.quiet else None)))
+        print(format_summary(resume_run(args.resume, progress=False if args.quiet else None,
+                                        overrides=args.set or ())))
         return 0
     scene = _scene(args)
     out = Path(args.out) if args.out else Path("runs") / scene.name
     print(f"{PROG}: running scene '{scene.name}' ({scene.scene.model}, "
           f"{scene.scene.geometry}) -> {out}", file=sys.stderr)
-    summary = run(scene, out, progress=False if args.quiet else None)
+    summary = run(scene, out, progress=False if args.quiet else None,
+                  overwrite=args.overwrite)
     print(format_summary(summary))
     return 0
 
@@ -101,19 +106,34 @@ def cmd_movie(args) -> int:
                              "movies are made from phase-field scenes")
         source = Path(args.run_dir) if args.run_dir else Path("runs") / scene.name
         print(f"{PROG}: running scene '{scene.name}' -> {source}", file=sys.stderr)
-        run(scene, source, progress=False if args.quiet else None)
-    elif args.set or args.run_dir:
-        raise UsageError("--set and --run-dir apply only to a scene file (CONFIG.toml)")
+        run(scene, source, progress=False if args.quiet else None, overwrite=args.overwrite)
+    elif args.set or args.run_dir or args.overwrite:
+        raise UsageError("--set, --run-dir and --overwrite apply only to a scene file "
+                         "(CONFIG.toml)")
     out = make_movie(source, args.out, fps=args.fps, max_frames=args.frames, dpi=args.dpi)
     print(out)
     return 0
 
 
+def cmd_export(args) -> int:
+    from .io.export import export_surface
+    from .io.results import load_result
+
+    result = load_result(args.dir)
+    fmt = args.format or (Path(args.out).suffix.lstrip(".").lower() if args.out else "vtp")
+    out = Path(args.out) if args.out else Path(args.dir) / (
+        "surface" + ("" if args.snapshot is None else f"-{args.snapshot}") + f".{fmt}")
+    if out.suffix.lstrip(".").lower() != fmt:
+        raise UsageError(f"--out {out}: the name must end in .{fmt} (--format)")
+    print(export_surface(result, out, snapshot=args.snapshot))
+    return 0
+
+
 def cmd_snapshot(args) -> int:
-    from .io.snapshots import DEFAULT_DIR, make_snapshot
+    from .regression import DEFAULT_DIR, make_snapshot
 
     for path in make_snapshot(args.config, args.set or (), args.dir or DEFAULT_DIR,
-                              steps=args.steps):
+                              steps=args.steps, update=args.update):
         print(path)
     return 0
 
@@ -161,8 +181,12 @@ def parser() -> argparse.ArgumentParser:
                                 "simulator of lipid vesicles (units: R0, k; see docs).")
     sub = p.add_subparsers(dest="command", required=True)
 
+    p.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    p.epilog = "shipped scenes (usable by name): " + ", ".join(shipped_scenes())
+
     def scene_args(sp):
-        sp.add_argument("config", nargs="?", help="scene TOML (default: the shipped default)")
+        sp.add_argument("config", nargs="?", help="scene TOML, or the name of a shipped "
+                        "scene (default: the shipped default)")
         sp.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE",
                         help="override a key (repeatable)")
 
@@ -170,7 +194,11 @@ def parser() -> argparse.ArgumentParser:
     scene_args(r)
     r.add_argument("--out", help="result directory (default: runs/<scene name>)")
     r.add_argument("--quiet", action="store_true", help="no progress line")
-    r.add_argument("--resume", metavar="DIR", help="continue the interrupted run in DIR")
+    r.add_argument("--resume", metavar="DIR", help="continue the run in DIR: an interrupted "
+                   "one as it was, a finished one with new stop rules given by --set "
+                   "dynamics.max_steps|t_end|wall_limit|tolerance=... (and output keys)")
+    r.add_argument("--overwrite", action="store_true",
+                   help="replace the result in --out DIR (otherwise that is refused)")
     r.set_defaults(func=cmd_run)
 
     pl = sub.add_parser("plan", help="print what a scene will build, and its cost")
@@ -198,6 +226,8 @@ def parser() -> argparse.ArgumentParser:
     mv.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE",
                     help="with CONFIG.toml: override a key (repeatable)")
     mv.add_argument("--quiet", action="store_true", help="no progress line")
+    mv.add_argument("--overwrite", action="store_true",
+                    help="with CONFIG.toml: replace a result already in the run directory")
     mv.add_argument("--out", help="FILE.mp4 or FILE.gif (default: DIR/movie.mp4, or "
                     "DIR/movie.gif without the 'movie' extra)")
     mv.add_argument("--fps", type=int, default=12, help="frames per second (default 12)")
@@ -206,6 +236,17 @@ def parser() -> argparse.ArgumentParser:
     mv.add_argument("--dpi", type=int, default=90, help="resolution (default 90)")
     mv.set_defaults(func=cmd_movie)
 
+    ex = sub.add_parser("export", help="write the phi = 0 surface of a stored state as a mesh "
+                        "(mean curvature and composition per vertex)")
+    ex.add_argument("dir", help="result directory")
+    ex.add_argument("--format", choices=MESH_FORMATS,
+                    help="mesh format (default: --out's suffix, or vtp; stl and obj carry no "
+                    "vertex data)")
+    ex.add_argument("--snapshot", type=int, metavar="N",
+                    help="snapshot N (negative from the end; default: the final state)")
+    ex.add_argument("--out", help="mesh file (default: DIR/surface[-N].FORMAT)")
+    ex.set_defaults(func=cmd_export)
+
     sn = sub.add_parser("snapshot", help="store a regression snapshot of a brief run of a "
                         "scene (tests/regression/snapshots/NAME.json, .npz)")
     sn.add_argument("config", help="scene TOML")
@@ -213,6 +254,8 @@ def parser() -> argparse.ArgumentParser:
                     help="override a key (repeatable; stored in the snapshot)")
     sn.add_argument("--dir", help="where to store it (default: tests/regression/snapshots)")
     sn.add_argument("--steps", type=int, default=10, help="accepted steps of the brief run")
+    sn.add_argument("--update", action="store_true", help="replace an existing snapshot "
+                    "(otherwise refused, naming the figures that would change)")
     sn.set_defaults(func=cmd_snapshot)
 
     ck = sub.add_parser("check", help="check a stored state against the jump conditions "
@@ -237,6 +280,12 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
+def _version() -> str:
+    from . import __version__
+
+    return __version__
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
@@ -244,6 +293,9 @@ def main(argv: list[str] | None = None) -> int:
     except VesicleError as err:
         print(f"{PROG}: error: {err}", file=sys.stderr)
         return err.exit_code
+    except BrokenPipeError:  # the reader went away (``info DIR | head``): nothing to say
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except KeyboardInterrupt:
         print(f"\n{PROG}: interrupted; the last checkpoint is kept", file=sys.stderr)
         time.sleep(0)

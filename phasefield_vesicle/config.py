@@ -567,7 +567,23 @@ def builtin_config(name: str = "default") -> Path:
     """Path of a scene shipped with the package (``configs/NAME.toml``)."""
     path = Path(str(resources.files("phasefield_vesicle") / "configs" / f"{name}.toml"))
     if not path.exists():
-        raise ConfigError(f"{name}.toml", None, "no such shipped config")
+        raise ConfigError(f"{name}.toml", None, "no such shipped config; shipped: "
+                          + ", ".join(shipped_scenes()))
+    return path
+
+
+def shipped_scenes() -> list[str]:
+    """Names of the scenes shipped with the package (usable wherever a file is)."""
+    folder = Path(str(resources.files("phasefield_vesicle") / "configs"))
+    return sorted(p.stem for p in folder.glob("*.toml"))
+
+
+def scene_path(source: str | Path) -> Path:
+    """A scene file, or the shipped scene of that name (``budding``) if no such file
+    exists and the name has no folder and no suffix."""
+    path = Path(source)
+    if not path.exists() and path.suffix == "" and path.parent == Path("."):
+        return builtin_config(str(source))
     return path
 
 
@@ -658,24 +674,30 @@ def _check_consistency(scene: Scene) -> None:
 # --------------------------------------------------------------------------- writing
 
 
+def dumps(data: dict) -> str:
+    """A (two-level) scene dictionary as TOML text (tomli-w; keys whose value is None,
+    i.e. derived, are left out). ``tomllib.loads(dumps(d))`` gives ``d`` back."""
+    import tomli_w
+
+    def plain(value: Any) -> Any:
+        if isinstance(value, dict):
+            return {k: plain(v) for k, v in value.items() if v is not None}
+        if isinstance(value, list | tuple):
+            return [plain(v) for v in value]
+        return value
+
+    return tomli_w.dumps(plain(data))
+
+
 def _toml_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    """One value as a TOML literal on one line (tomli-w; the docs table, the tests)."""
+    import tomli_w
+
+    if value is None:
+        return "(derived)"
     if isinstance(value, list | tuple):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    return repr(value)
-
-
-def dumps(data: dict) -> str:
-    """Write a (two-level) scene dictionary back as TOML text."""
-    lines = []
-    for section, table in data.items():
-        lines.append(f"[{section}]")
-        lines.extend(f"{k} = {_toml_value(v)}" for k, v in table.items() if v is not None)
-        lines.append("")
-    return "\n".join(lines)
+    return tomli_w.dumps({"v": value})[4:].strip()
 
 
 def scene_to_dict(scene: Scene) -> dict:

@@ -5,7 +5,8 @@ A run advances the scene's gradient flow until a stop rule fires:
 * ``steady state``: the relative dissipation rate ||G_proj||^2 / max(|E|, 1) of the
   constrained flow (dynamics/imex.py: ``equilibrium_multipliers``) is below the scene's
   ``tolerance`` for three accepted steps in a row — the same measure for every stepper;
-* ``t_end``, ``max_steps`` or ``wall_limit`` (wall-clock seconds, over all resumes) reached;
+* ``t_end``, ``max_steps`` or ``wall_limit`` (wall-clock seconds, over all resumes) reached
+  (``resume_run`` continues such a run with new stop rules);
 * ``interrupted`` (Ctrl-C) or ``failed`` (repeated rejection, NaN): the last good state
   is kept as the checkpoint and the run exits non-zero.
 """
@@ -30,11 +31,15 @@ from .scene import Setup, build
 
 
 class Progress:
-    """One status line on stderr with an ETA from t / t_end or the decay of the rate."""
+    """One status line on stderr with an ETA from t / t_end or the decay of the rate:
+    rewritten in place on a terminal, one line every ``log_interval`` s into a file."""
 
-    def __init__(self, enabled: bool, t_end: float, tolerance: float, stream=sys.stderr):
+    def __init__(self, enabled: bool, t_end: float, tolerance: float, stream=sys.stderr,
+                 log_interval: float = 10.0):
         self.enabled = enabled and stream is not None
         self.t_end, self.tol, self.stream = t_end, tolerance, stream
+        self.terminal = self.enabled and bool(getattr(stream, "isatty", lambda: False)())
+        self.interval = 0.5 if self.terminal else log_interval
         self.start = time.monotonic()
         self.first_rate: float | None = None
         self._last = 0.0
@@ -60,20 +65,20 @@ class Progress:
             return
         now = time.monotonic()
         frac = self.fraction(t, rate)
-        if not force and now - self._last < 0.5:
+        if not force and now - self._last < self.interval:
             return
         self._last = now
         elapsed = now - self.start
         eta = f"{elapsed * (1 - frac) / frac:.0f} s" if frac > 0.02 else "--"
         line = (
-            f"\r  {100 * frac:5.1f}%  step {step}  t = {t:.4g}  E_diffuse = {energy:.6f}  "
-            f"rate = {rate:.2e}  elapsed {elapsed:.0f} s  ETA {eta}   "
+            f"  {100 * frac:5.1f}%  step {step}  t = {t:.4g}  E_diffuse = {energy:.6f}  "
+            f"rate = {rate:.2e}  elapsed {elapsed:.0f} s  ETA {eta}"
         )
-        self.stream.write(line)
+        self.stream.write(f"\r{line}   " if self.terminal else f"{line}\n")
         self.stream.flush()
 
     def close(self):
-        if self.enabled:
+        if self.terminal:
             self.stream.write("\n")
             self.stream.flush()
 
@@ -310,26 +315,26 @@ def linear_part(scene: Scene) -> str:
 
 def run(scene: Scene, out_dir: str | Path | None = None, progress: bool | None = None,
         resume: Result | None = None, state: np.ndarray | None = None,
-        return_state: bool = False):
+        return_state: bool = False, overwrite: bool = False):
     """Run a scene to its stop rule; write ``out_dir`` if given; return the summary.
 
     With ``resume`` (a stored result with a checkpoint) the run continues from the
     checkpoint, appending to the same result, and ends where an uninterrupted run would.
     ``state`` starts the flow from a given state instead of the scene's initial one (for
     continuation in a parameter); the constraints keep the values of the scene's own
-    initial field. With ``return_state`` the final state is returned too.
+    initial field. With ``return_state`` the final state is returned too. A directory
+    that holds a result is refused unless ``overwrite`` (or ``resume``) is given.
     """
     if scene.scene.model == "sharp":
-        from .sharp import run_scene
-
-        return run_scene(scene, out_dir)
+        return _run_sharp(scene, out_dir, return_state, overwrite)
     setup = build(scene)
     if state is not None:
         setup.state = np.array(state, dtype=float)
     writer = None
     if out_dir is not None:
         attrs, info = result_attrs(setup)
-        writer = ResultWriter(Path(out_dir), attrs, info)
+        writer = ResultWriter(Path(out_dir), attrs, info, overwrite=overwrite,
+                              resume=resume is not None)
     show = scene.output.progress if progress is None else progress
     rec = Recorder(setup, writer, Progress(show, scene.dynamics.t_end, scene.dynamics.tolerance))
     start = None
@@ -345,6 +350,16 @@ def run(scene: Scene, out_dir: str | Path | None = None, progress: bool | None =
     else:
         driver = run_imex
     try:
+        summary = _drive(driver, setup, rec, start)
+    finally:
+        if writer is not None:
+            writer.close()  # the directory lock
+    return (summary, rec.last["state"]) if return_state else summary
+
+
+def _drive(driver, setup: Setup, rec: Recorder, start: dict | None) -> dict:
+    """Run the loop; a failed or interrupted run still stores its last state."""
+    try:
         reason, extra = driver(setup, rec, start)
     except RunFailed as err:
         if rec.last:
@@ -354,24 +369,77 @@ def run(scene: Scene, out_dir: str | Path | None = None, progress: bool | None =
         if rec.last:
             rec.finish("interrupted", rec.progress.elapsed(), {})
         raise
-    summary = rec.finish(reason, rec.progress.elapsed(), extra)
-    return (summary, rec.last["state"]) if return_state else summary
+    return rec.finish(reason, rec.progress.elapsed(), extra)
 
 
-def resume_run(directory: str | Path, progress: bool | None = None) -> dict:
-    """Continue the interrupted run stored in ``directory`` (``run --resume DIR``)."""
-    from .config import scene_from_text
+def _run_sharp(scene: Scene, out_dir: str | Path | None, return_state: bool,
+               overwrite: bool):
+    """The sharp model's run (sharp/scene.py), into a temporary directory without
+    ``out_dir``; its "state" is the final meridian."""
+    import tempfile
+
     from .errors import ResultError
+    from .io.results import holds_result
+    from .sharp import load_result as load_sharp
+    from .sharp import run_scene
+
+    if out_dir is not None and holds_result(out_dir) and not overwrite:
+        raise ResultError(f"{out_dir}: holds a result already (pass --overwrite to replace it)")
+    with tempfile.TemporaryDirectory() as tmp:
+        where = tmp if out_dir is None else out_dir
+        summary = run_scene(scene, where)
+        return (summary, load_sharp(where)["final"]) if return_state else summary
+
+
+#: What ``run --resume DIR --set`` may change: the stop rules and the output keys.
+RESUMABLE_SETTINGS = {"dynamics.max_steps", "dynamics.t_end", "dynamics.wall_limit",
+                      "dynamics.tolerance", "output.every", "output.checkpoint_seconds",
+                      "output.progress"}
+
+
+def resume_run(directory: str | Path, progress: bool | None = None,
+               overrides: list[str] | tuple[str, ...] = ()) -> dict:
+    """Continue the run stored in ``directory`` (``run --resume DIR``): an interrupted
+    one as it was, a finished one with new stop rules (``overrides``, only the keys in
+    ``RESUMABLE_SETTINGS``). The summary lists each leg."""
+    import tomllib
+
+    from .config import apply_overrides, dumps, scene_from_dict
+    from .errors import ResultError, UsageError
+    from .io.atomic import write_json
     from .io.results import load_result
 
     result = load_result(directory)
     if result.checkpoint is None:
         raise ResultError(f"{result.path}: holds no checkpoint to resume from")
-    reason = result.summary.get("stop_reason", "")
-    if result.summary and not reason.startswith(("failed", "interrupted")):
-        raise ResultError(f"{directory}: the run already finished ({reason}); nothing to resume")
-    scene = scene_from_text(result.attrs["scene_toml"], str(result.path))
-    return run(scene, directory, progress=progress, resume=result)
+    bad = [o for o in overrides if o.partition("=")[0].strip() not in RESUMABLE_SETTINGS]
+    if bad:
+        raise UsageError(f"--resume --set {bad[0]}: only the stop rules and output keys may "
+                         f"change ({', '.join(sorted(RESUMABLE_SETTINGS))})")
+    previous = result.summary
+    reason = previous.get("stop_reason") or ""
+    if previous and not reason.startswith(("failed", "interrupted")) and not overrides:
+        raise ResultError(f"{directory}: the run already finished ({reason}); continue it "
+                          "with new stop rules, e.g. --set dynamics.max_steps=N")
+    source = str(result.path)
+    scene = result.scene()
+    if overrides:
+        data = apply_overrides(tomllib.loads(scene.text), overrides, source)
+        scene = scene_from_dict(data, source, dumps(data))
+        if any(o.startswith("dynamics.tolerance") for o in overrides):
+            result.checkpoint["steady"] = 0  # counted against the old tolerance
+    summary = run(scene, directory, progress=progress, resume=result)
+    if previous:
+        legs = previous.get("legs") or [_leg(previous, [])]
+        summary["legs"] = [*legs, _leg(summary, list(overrides))]
+        write_json(Path(directory) / "summary.json", summary)
+    return summary
+
+
+def _leg(summary: dict, overrides: list[str]) -> dict:
+    return {"steps": summary.get("steps"), "t_final": summary.get("t_final"),
+            "stop_reason": summary.get("stop_reason"),
+            "wall_seconds": summary.get("wall_seconds"), "set": overrides}
 
 
 def run_imex(setup: Setup, rec: Recorder, start: dict | None = None) -> tuple[str, dict]:

@@ -174,6 +174,59 @@ def test_sigkill_at_random_moments_then_resume_ends_in_the_uninterrupted_state(t
     assert not list(out.glob(".*.tmp-*")), "half-written temporaries were left behind"
 
 
+KILL_INSIDE = """
+import os, signal, sys
+from phasefield_vesicle import cli
+from phasefield_vesicle.io import results
+
+real = results.describe
+hits = [0]
+
+def describe(d, *args, **kw):
+    real(d, *args, **kw)
+    if d.name == {name!r} and {suffix!r} in d.file.filename:
+        hits[0] += 1
+        if hits[0] == {nth}:
+            os.kill(os.getpid(), signal.SIGKILL)
+
+results.describe = describe
+sys.exit(cli.main(sys.argv[1:]))
+"""
+
+
+@pytest.mark.parametrize("where", ["snapshot append", "index rewrite"])
+def test_sigkill_inside_a_snapshot_append_then_resume(tmp_path, where):
+    """Killed while the snapshot file of step 5 (or the index holding the checkpoint of
+    step 5) is half written: the result reads as of step 4, resumes, and ends in the
+    uninterrupted state."""
+    steps = 8
+    config = tmp_path / "tiny.toml"
+    config.write_text(TINY.format(steps=steps))
+    full = run(load_scene(config), tmp_path / "full")
+    out = tmp_path / "cut"
+    # the index is rewritten at every step here (checkpoint_seconds = 0): the sixth is step 5
+    name, suffix, nth = {"snapshot append": ("/phi", ".000000005.h5.tmp-", 1),
+                         "index rewrite": ("/checkpoint/state", ".result.h5.tmp-", 6)}[where]
+    script = KILL_INSIDE.format(name=name, suffix=suffix, nth=nth)
+    proc = subprocess.run([sys.executable, "-c", script, "run", str(config), "--out", str(out),
+                           "--quiet"], capture_output=True, text=True, env=_env(), timeout=120)
+    assert proc.returncode == -signal.SIGKILL, proc.stderr
+    assert list(out.glob("**/.*.tmp-*")), "the kill did not land inside a write"
+    cut = load_result(out)
+    check_resumable(cut)
+    assert cut.checkpoint["step"] == 4 and list(cut.snapshot_step) == [0, 1, 2, 3, 4]
+    assert np.asarray(cut.snapshots[-1]).shape == (1, 25, 64)
+    resumed = _cli("run", "--resume", out, "--quiet")
+    assert resumed.returncode == 0, resumed.stderr
+    a, b = load_result(tmp_path / "full"), load_result(out)
+    np.testing.assert_array_equal(b.final_state, a.final_state)
+    np.testing.assert_array_equal(b.snapshot_step, a.snapshot_step)
+    np.testing.assert_array_equal(np.asarray(b.snapshots), np.asarray(a.snapshots))
+    np.testing.assert_array_equal(b.series["energy"], a.series["energy"])
+    assert b.summary["energy"] == full["energy"]
+    assert not list(out.glob("**/.*.tmp-*")), "half-written temporaries were left behind"
+
+
 # --------------------------------------------------------------------------- output dir
 
 
@@ -307,9 +360,10 @@ def _garbage(path: Path):
 
 
 def _zero_snapshot_data(path: Path):
-    """Zero the first compressed chunk of snapshots/state (a bad disk block)."""
+    """Zero the compressed data of the first snapshot file's phi (a bad disk block)."""
+    path = min(path.parent.glob("snapshots/*.h5"))
     with h5py.File(path, "r") as f:
-        info = f["snapshots/state"].id.get_chunk_info(0)
+        info = f["phi"].id.get_chunk_info(0)
     data = bytearray(path.read_bytes())
     data[info.byte_offset: info.byte_offset + info.size] = bytes(info.size)
     path.write_bytes(bytes(data))
@@ -346,7 +400,7 @@ def _nan_checkpoint(path: Path):
 
 def _drop_snapshot_times(path: Path):
     with h5py.File(path, "a") as f:
-        del f["snapshots/t"]
+        del f["t"]
 
 
 def _no_scene_text(path: Path):
@@ -358,7 +412,6 @@ CORRUPTIONS = {
     "truncated h5": ("result.h5", _truncate),
     "empty h5": ("result.h5", _zero),
     "garbage h5": ("result.h5", _garbage),
-    "zeroed snapshot data in h5": ("result.h5", _zero_snapshot_data),
     "h5 without snapshot times": ("result.h5", _drop_snapshot_times),
     "truncated summary": ("summary.json", _json_cut),
     "summary not an object": ("summary.json", _json_list),
@@ -406,6 +459,40 @@ def _main(*args) -> tuple[int, str]:
     errors = [ln for ln in err.getvalue().splitlines() if "error" in ln]
     assert len(errors) == (0 if code == 0 else 1), err.getvalue()
     return code, errors[0] if errors else ""
+
+
+@pytest.mark.parametrize("flip", [False, True], ids=["zeroed", "one bit"])
+def test_damaged_snapshot_data_is_reported_by_what_reads_it(copy_of, flip):
+    """Snapshots are read when used (lazily): movie and plot --snapshots report a bad
+    block or a flipped bit (deflate or the Fletcher32 checksum), info still works."""
+    d = copy_of()
+    if flip:
+        path = min(d.glob("snapshots/*.h5"))
+        with h5py.File(path, "r") as f:
+            info = f["phi"].id.get_chunk_info(0)
+        data = bytearray(path.read_bytes())
+        data[info.byte_offset + info.size // 2] ^= 0x10
+        path.write_bytes(bytes(data))
+    else:
+        _zero_snapshot_data(d / "result.h5")
+    before = _digest(d)
+    assert _main("info", d)[0] == 0
+    for args in (["movie", d, "--out", d / "m.gif"], ["plot", d, "--snapshots", "7"]):
+        code, line = _main(*args)
+        assert code == 2 and "snapshots/" in line and "corrupt" in line, line
+    assert _digest(d) == before
+
+
+def test_flipped_bit_in_the_checkpoint_is_reported(copy_of):
+    d = copy_of(summary=False)
+    path = d / "result.h5"
+    with h5py.File(path, "r") as f:
+        info = f["checkpoint/state"].id.get_chunk_info(0)
+    data = bytearray(path.read_bytes())
+    data[info.byte_offset + 8] ^= 0x01
+    path.write_bytes(bytes(data))
+    code, line = _main("run", "--resume", d, "--quiet")
+    assert code == 2 and "corrupt" in line and "result.h5" in line, line
 
 
 @pytest.mark.parametrize("args", [["info"], ["plot"], ["movie"], ["run", "--resume"]],
