@@ -10,7 +10,8 @@ log w over the levels where the state resolves it.
 
 Verdict: **certified** (exit 0) when every condition passes at the finest level and
 every residual resolvable at two or more levels falls at order >= MIN_ORDER (a residual
-within its fit error at every such level is at the noise floor and needs no order);
+within its fit error, or below SETTLED = 0.1 of its tolerance, at every such level is at
+the noise floor and needs no order);
 **FAIL** (exit 1) when a condition fails at the finest level or its residual does not
 fall; **unresolvable** (exit 4) when the finest level still cannot decide a condition.
 The refined runs are kept in ``DIR/refine/`` and reused by a later call, and the
@@ -37,6 +38,10 @@ from .errors import ResultError
 FACTORS = (1.0, 1.0 / math.sqrt(2.0), 0.5)
 #: the least measured order at which a residual counts as falling with w
 MIN_ORDER = 0.8
+#: a residual below this fraction of its tolerance (or below its fit error) at every
+#: level is below what the check resolves, and needs no order: at fixed eps / h an
+#: O((h / eps)^2) discretization part does not fall with w
+SETTLED = 0.1
 
 
 @dataclass
@@ -151,7 +156,9 @@ def summarize(levels: list[Level]) -> tuple[list[dict[str, Any]], list[str]]:
         resolved = [i for i, s in enumerate(status) if s != "unresolvable"]
         order = measured_order([levels[i].width for i in resolved],
                                [conds[i].residual for i in resolved])
-        noise = all(abs(conds[i].residual) <= conds[i].error for i in resolved)
+        noise = all(abs(conds[i].residual) <= max(conds[i].error,
+                                                  SETTLED * conds[i].tolerance)
+                    for i in resolved)
         row = {"condition": name, "residuals": [c.residual for c in conds],
                "errors": [c.error for c in conds], "tolerances": [c.tolerance for c in conds],
                "statuses": status, "order": order}
@@ -205,6 +212,26 @@ def carry_state(grid_from, state: np.ndarray, widths_from: tuple[float, ...], gr
     return np.stack(out)
 
 
+def onto_constraints(model, state: np.ndarray, tolerance: float = 1e-12,
+                     iterations: int = 30) -> np.ndarray:
+    """The state moved along the constraint gradients until every constraint holds its
+    target: X + sum_c mu_c dC_c/dX with mu from Newton's method on C(X) = targets (the
+    L2-nearest point of the constraint manifold to first order). A carried state has the
+    constraints of the old width; the flow starts from a feasible one."""
+    x = np.array(state, dtype=float)
+    w = model.grid.cell_volumes.reshape(1, *model.grid.shape)
+    for _ in range(iterations):
+        values, grads = model.constraint_values_gradients(x)
+        residual = values - model.targets
+        if np.max(np.abs(residual) / model.scales) < tolerance:
+            break
+        flat = grads.reshape(len(grads), -1)
+        jac = (flat * np.broadcast_to(w, grads.shape[1:]).reshape(1, -1)) @ flat.T
+        mu = np.linalg.lstsq(jac, -residual, rcond=1e-12)[0]
+        x += np.tensordot(mu, grads, axes=1)
+    return x
+
+
 def _reusable(directory: Path, scene: Scene) -> bool:
     """A finished steady-state run of the same scene is in ``directory``."""
     from .io.results import load_result
@@ -220,7 +247,6 @@ def _reusable(directory: Path, scene: Scene) -> bool:
 def certify(directory: str | Path, factors: tuple[float, ...] = FACTORS,
             band: float | None = None, progress: bool = True, stream=sys.stderr) -> Certificate:
     """Refine, relax and check the stored equilibrium in ``directory`` (module docstring)."""
-    from .grids import make_grid
     from .io.atomic import _jsonable, write_json
     from .io.results import load_result
     from .plan import step_cost
@@ -234,10 +260,9 @@ def certify(directory: str | Path, factors: tuple[float, ...] = FACTORS,
                           "result is checked exactly by check alone)")
     if res.checkpoint is None:
         raise ResultError(f"{res.path}: holds no final state to refine")
-    scene = scene_from_text(res.attrs["scene_toml"], str(res.path))
+    scene, grid0 = res.scene(), res.grid_backend()
     widths = _widths(scene)
-    cells, box = tuple(res.grid["cells"]), tuple(res.grid["box"])
-    grid0 = make_grid(scene.scene.geometry, cells, box)
+    cells, box = tuple(grid0.shape), tuple(float(b) for b in res.grid["box"])
     base = check_result(directory, band=band)
     levels = [Level(factors[0], *_eps_xi(widths), cells, directory, base)]
     cert = Certificate(str(directory), levels)
@@ -261,7 +286,8 @@ def certify(directory: str | Path, factors: tuple[float, ...] = FACTORS,
         t0 = time.perf_counter()
         if not _reusable(out, sc):
             setup = build(sc)
-            warm = carry_state(grid0, state0, widths, setup.grid, _widths(sc))
+            warm = onto_constraints(setup.model, carry_state(grid0, state0, widths,
+                                                              setup.grid, _widths(sc)))
             run(sc, out, progress=progress, state=warm, overwrite=True)
         summary = load_result(out).summary
         levels.append(Level(f, *_eps_xi(_widths(sc)), tuple(sc.grid.cells), out,

@@ -39,17 +39,12 @@ def check_result(
     model = res.attrs.get("model")
     if model == "sharp":
         return _check_sharp_result(directory, res, time, snapshot, band)
-    from .config import scene_from_text
-    from .grids import make_grid
-
-    scene = scene_from_text(res.attrs["scene_toml"], str(res.path))
-    grid = make_grid(res.attrs.get("geometry", scene.scene.geometry),
-                     tuple(res.grid["cells"]), tuple(res.grid["box"]))  # fmt: skip
+    scene, grid = res.scene(), res.grid_backend()
     steps = np.asarray(res.snapshot_step)
     if time is None and snapshot is None:
         if res.checkpoint is None:
             raise ResultError(f"{res.path}: holds no final state")
-        state = np.asarray(res.checkpoint["state"], float)
+        state = np.asarray(res.final_state, float)
         step = int(res.checkpoint["step"])
         label = f"final state (step {step}, t = {float(res.checkpoint['t']):.6g})"
     else:
@@ -62,7 +57,7 @@ def check_result(
             i = snapshot % n
         else:
             i = int(np.argmin(np.abs(np.asarray(res.snapshot_t) - time)))
-        state = np.asarray(res.snapshots[i], float)
+        state = np.asarray(res.state(i), float)
         step = int(steps[i])
         label = f"snapshot {i} (step {step}, t = {float(res.snapshot_t[i]):.6g})"
     row = _series_row(res, step)

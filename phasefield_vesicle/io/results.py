@@ -370,7 +370,8 @@ class Result:
         if not isinstance(text, str):
             raise ResultError(f"{self.path}: corrupt (the scene text is missing)")
         scene = scene_from_text(text, str(self.path))
-        if self.grid and list(scene.grid.cells) != list(self.grid.get("cells", [])):
+        given = scene.grid.cells  # None: derived from eps (scene.grid_layout), not stored
+        if self.grid and given is not None and list(given) != list(self.grid.get("cells", [])):
             raise ResultError(f"{self.path}: corrupt (the scene text is for grid.cells "
                               f"{list(scene.grid.cells)}, the stored grid has "
                               f"{self.grid.get('cells')})")

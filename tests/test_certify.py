@@ -1,0 +1,62 @@
+"""check --refine: certification of an equilibrium by refinement (certify.py)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from phasefield_vesicle.certify import FACTORS, carry_state, certify, measured_order
+from phasefield_vesicle.cli import main
+from phasefield_vesicle.config import builtin_config, load_scene
+from phasefield_vesicle.run import run
+from phasefield_vesicle.scene import build
+
+COARSE = ["membrane.reduced_volume=0.9", "grid.interface_width=0.16", "output.progress=false",
+          "dynamics.tolerance=1e-8"]
+
+
+@pytest.fixture(scope="module")
+def relaxed(tmp_path_factory):
+    out = tmp_path_factory.mktemp("certify") / "run"
+    run(load_scene(builtin_config("default"), COARSE), out)
+    return out
+
+
+def test_measured_order_is_the_log_log_slope():
+    w = [0.1, 0.05, 0.025]
+    assert measured_order(w, [3 * x**1.5 for x in w]) == pytest.approx(1.5)
+    assert measured_order([0.1], [1.0]) is None
+
+
+def test_carried_state_keeps_the_surface_and_takes_the_new_width():
+    scene = load_scene(builtin_config("default"), COARSE)
+    coarse = build(scene)
+    fine = build(load_scene(builtin_config("default"), [*COARSE[1:], "grid.interface_width=0.08",
+                                                        "membrane.reduced_volume=0.9"]))
+    carried = carry_state(coarse.grid, coarse.state, (0.16,), fine.grid, (0.08,))
+    # the fine scene's own initial field is the same surface at the new width
+    assert np.abs(carried - fine.state).max() < 0.05
+
+
+def test_a_relaxed_equilibrium_is_certified_and_the_runs_are_reused(relaxed, capsys):
+    cert = certify(relaxed, progress=False)
+    assert cert.verdict == "pass" and cert.exit_code == 0
+    assert [lv.factor for lv in cert.levels] == list(FACTORS)
+    assert all(r["verdict"] == "pass" for r in cert.rows)
+    data = json.loads((relaxed / "refine" / "certificate.json").read_text())
+    assert data["verdict"] == "pass" and len(data["levels"]) == 3
+    again = certify(relaxed, progress=False)  # the refined runs are reused
+    assert [lv.steps for lv in again.levels] == [lv.steps for lv in cert.levels]
+    assert main(["check", str(relaxed), "--refine"]) == 0
+    assert "result: CERTIFIED" in capsys.readouterr().out
+
+
+def test_an_unconverged_state_is_not_certified(tmp_path):
+    out = tmp_path / "early"
+    run(load_scene(builtin_config("default"), [*COARSE, "dynamics.max_steps=2"]), out)
+    cert = certify(out, progress=False)
+    assert cert.verdict == "FAIL" and cert.exit_code == 1
+    assert len(cert.levels) == 1  # nothing refined
+    assert "not an equilibrium" in cert.table()
