@@ -1,4 +1,4 @@
-"""A chain of meridian segments solved together by :func:`scipy.integrate.solve_bvp`.
+"""A chain of meridian segments solved together by a collocation Newton.
 
 Every segment (a phase, or the whole meridian) is mapped onto t in [0, 1]; the states
 of all segments are stacked, so interface conditions become boundary conditions that
@@ -6,7 +6,9 @@ couple the end of one segment with the start of the next. Segment lengths are un
 parameters (the "rescale s by the total arclength" device), as are the pressure and the
 pole curvatures where a case needs them. Each case module (closed, two-phase,
 endocytosis, adhesion, edge) supplies the boundary residuals; the right-hand side is
-the one of :mod:`.equations`.
+the one of :mod:`.equations`, compiled in :mod:`.kernels`; the solver,
+:func:`.collocation.solve`, is scipy's solve_bvp algorithm with a compiled Jacobian and
+a structured linear solve.
 """
 
 from __future__ import annotations
@@ -16,10 +18,11 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.integrate import solve_bvp
 from scipy.interpolate import CubicSpline
 
-from .equations import NV, Material, rhs
+from . import collocation
+from .equations import NV, Material
+from .kernels import chain_jac, chain_rhs
 
 
 @dataclass(frozen=True)
@@ -48,6 +51,10 @@ class Chain:
 
     def __post_init__(self):
         self._index = {name: i for i, name in enumerate(self.params)}
+        self._mats = np.array(
+            [[seg.material.k, *seg.material.C.coefficients()] for seg in self.segments]
+        )
+        self._dq = self._q_jacobian()
 
     @property
     def n(self) -> int:
@@ -64,6 +71,9 @@ class Chain:
             return self.fixed_lengths[i]
         return P[self._index[f"len{i}"]]
 
+    def lengths(self, P: np.ndarray) -> np.ndarray:
+        return np.array([self.length(i, P) for i in range(self.n)], dtype=float)
+
     def starts(self, P: np.ndarray) -> list[float]:
         out, s = [], self.s_begin
         for i in range(self.n):
@@ -74,14 +84,31 @@ class Chain:
     def p(self, P: np.ndarray) -> float:
         return self.pressure if self.pressure is not None else P[self._index["p"]]
 
+    def _q_jacobian(self) -> np.ndarray:
+        """d (ell_0.., start_0.., p) / d P: the chain's parameters as the compiled
+        right-hand side sees them."""
+        n = self.n
+        dq = np.zeros((2 * n + 1, len(self.params)))
+        for i in range(n):
+            if i not in self.fixed_lengths:
+                dq[i, self._index[f"len{i}"]] = 1.0
+            dq[n + i] = dq[n + i - 1] + dq[i - 1] if i > 0 else 0.0
+        if self.pressure is None:
+            dq[2 * n, self._index["p"]] = 1.0
+        return dq
+
+    def _args(self, P):
+        return self.lengths(P), np.array(self.starts(P)), self._mats, float(self.p(P))
+
     def fun(self, t: np.ndarray, Y: np.ndarray, P: np.ndarray) -> np.ndarray:
-        out = np.empty_like(Y)
-        p = self.p(P)
-        for i, (seg, s0) in enumerate(zip(self.segments, self.starts(P), strict=True)):
-            ell = self.length(i, P)
-            sl = slice(NV * i, NV * (i + 1))
-            out[sl] = ell * rhs(s0 + ell * t, Y[sl], seg.material, p)
-        return out
+        return chain_rhs(np.asarray(t, float), np.ascontiguousarray(Y), *self._args(P))
+
+    def jac(self, t: np.ndarray, Y: np.ndarray, P: np.ndarray):
+        """(d fun / d Y at every node (m, n, n), d fun / d P (m, n, k))."""
+        dfdy, dfdq = chain_jac(
+            np.asarray(t, float), np.ascontiguousarray(Y), *self._args(P)
+        )
+        return dfdy, dfdq @ self._dq
 
 
 @dataclass
@@ -112,7 +139,7 @@ class ChainResult:
 
     def guess(self, max_nodes: int = 300) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(t, Y, P) to start a nearby solve from: the mesh thinned to at most
-        ``max_nodes`` (solve_bvp only ever adds nodes, so continuation would grow it)."""
+        ``max_nodes`` (the solver only ever adds nodes, so continuation would grow it)."""
         t = self.t
         if len(t) > max_nodes:
             step = int(np.ceil(len(t) / max_nodes))
@@ -129,14 +156,24 @@ def solve_chain(
     tol: float = 1e-8,
     max_nodes: int = 20000,
 ) -> ChainResult:
-    """Run solve_bvp and wrap the result; the residual is the larger of the collocation
-    residual (relative, as solve_bvp measures it) and the boundary residual."""
-    res = solve_bvp(chain.fun, bc, t, Y, p=P, tol=tol, max_nodes=max_nodes, bc_tol=tol)
+    """Run the collocation Newton and wrap the result; the residual is the larger of the
+    collocation residual (relative, as solve_bvp measures it) and the boundary
+    residual."""
+    problem = collocation.Problem(chain.fun, chain.jac, bc, NV)
+    res = collocation.solve(problem, t, Y, P, tol=tol, max_nodes=max_nodes, bc_tol=tol)
     bres = float(np.max(np.abs(bc(res.y[:, 0], res.y[:, -1], res.p))))
     rms = float(np.max(res.rms_residuals)) if res.rms_residuals is not None else np.inf
     ok = bool(res.success) and np.all(np.isfinite(res.y)) and bres < 1e3 * tol
     return ChainResult(
-        chain, res.x, res.y, res.p, res.sol, ok, res.message, max(rms, bres), len(res.x)
+        chain,
+        res.x,
+        res.y,
+        res.p,
+        res.sol,
+        ok,
+        res.message,
+        max(rms, bres),
+        len(res.x),
     )
 
 

@@ -73,6 +73,7 @@ def endocytosis_solution(
 
     s_mid, y_mid = sample(res, 0, 400)
     arrays = meridian_arrays([(*cap(top, 0.0, DELTA, 1, y0[Z]), 1), (s_mid, y_mid, 1)])
+    arrays["z"] -= arrays["z"][0]  # y = 0 at the pole (eq. 28), held to ~1e-22 by Newton
     coated = (arrays["s"] <= s0).astype(np.int8)
     arrays["phase"] = (1 - coated).astype(np.int8)  # 0 = coated (A), 1 = bare (B)
     bending = float(y1[E])

@@ -57,6 +57,11 @@ class Profile:
     def constant(self) -> bool:
         return False
 
+    def coefficients(self) -> tuple[float, float, float, float]:
+        """(c0, beta, alpha, s0) of C(s) = c0 + beta/2 {1 - tanh[alpha (s - s0)]}, the
+        form the compiled right-hand side (:mod:`.kernels`) evaluates."""
+        raise NotImplementedError
+
 
 @dataclass(frozen=True)
 class ConstantProfile(Profile):
@@ -74,6 +79,9 @@ class ConstantProfile(Profile):
         out = np.zeros(n + 1)
         out[0] = self.c
         return out
+
+    def coefficients(self):
+        return (self.c, 0.0, 0.0, 0.0)
 
     @property
     def constant(self) -> bool:
@@ -106,6 +114,9 @@ class CoatProfile(Profile):
         c = -0.5 * self.beta * t
         c[0] += 0.5 * self.beta
         return c
+
+    def coefficients(self):
+        return (0.0, self.beta, self.alpha, self.s0)
 
 
 @dataclass(frozen=True)
@@ -196,32 +207,6 @@ def bending_moment(y: np.ndarray, mat: Material, s) -> np.ndarray:
 # --------------------------------------------------------------------------- pole series
 
 
-def _mul(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
-    return np.convolve(a, b)[: n + 1]
-
-
-def _sin_cos(psi: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Series of sin(psi(s)) and cos(psi(s)) for psi(0) = 0 (S' = C psi', C' = -S psi')."""
-    sn, cs = [0.0] * (n + 1), [0.0] * (n + 1)
-    cs[0] = 1.0
-    dpsi = [(j + 1) * float(psi[j + 1]) for j in range(n)]  # coefficients of psi'
-    for j in range(1, n + 1):
-        a = b = 0.0
-        for i in range(j):
-            a += dpsi[i] * cs[j - 1 - i]
-            b += dpsi[i] * sn[j - 1 - i]
-        sn[j], cs[j] = a / j, -b / j
-    return np.array(sn), np.array(cs)
-
-
-def _deriv(a: np.ndarray) -> np.ndarray:
-    return np.arange(1, len(a)) * a[1:]
-
-
-def _integ(a: np.ndarray) -> np.ndarray:
-    return np.concatenate([[0.0], a / np.arange(1, len(a) + 1)])
-
-
 @dataclass(frozen=True)
 class PoleSeries:
     """Taylor coefficients (in the distance u from the pole) of a regular pole solution."""
@@ -253,42 +238,12 @@ def pole_series(
     refer to the mirrored meridian (u = s_pole - s, psi -> -pi - psi, L -> -L, z -> -z),
     for which C(u) = C(s_pole - u); :func:`pole_state` maps them back.
     """
-    n = order + 1  # internal truncation: one level more than returned
-    c = mat.C.taylor(s_pole, n + 1)
+    from .kernels import pole_coefficients
+
+    c = mat.C.taylor(s_pole, order + 3)
     if direction < 0:
-        c = c * (-1.0) ** np.arange(n + 2)
-    cd = _deriv(c)[: n + 1]
-    c = c[: n + 1]
-    k = mat.k
-    r, psi, h, ell, lam = (np.zeros(n + 1) for _ in range(5))
-    h[0], lam[0] = h0, lam0
-
-    def d(a):
-        return np.concatenate([_deriv(a), [0.0]])
-
-    for m in range(1, order + 1):
-        sn, cs = _sin_cos(psi, n)
-        r[m] = cs[m - 1] / m
-        u = h - c
-        r2 = _mul(r, r, n)
-        r3 = _mul(r2, r, n)
-        hr = _mul(h, r, n) + sn
-        rhs_l = (
-            2.0 * _mul(r3, _mul(h, k * _mul(u, u, n) + lam, n), n)
-            - 2.0 * k * _mul(_mul(r, u, n), _mul(_mul(h, h, n), r2, n) + _mul(hr, hr, n), n)
-            - p * r3
-        )
-        ell[m] = (rhs_l[m + 1] - _mul(r2, d(ell), n)[m + 1]) / m
-        h[m] = -(k * _mul(r, d(h) - cd, n) - ell)[m] / (k * m)
-        psi[m] = -(_mul(r, d(psi), n) + 2.0 * _mul(r, h, n) + sn)[m] / (m + 1)
-        lam[m] = 2.0 * k * _mul(h - c, cd, n)[m - 1] / m
-    sn, cs = _sin_cos(psi, n)
-    u = h - c
-    z = _integ(sn)[: n + 1]
-    area = 2.0 * math.pi * _integ(r)[: n + 1]
-    vol = -math.pi * _integ(_mul(_mul(r, r, n), sn, n))[: n + 1]
-    en = 2.0 * math.pi * k * _integ(_mul(_mul(u, u, n), r, n))[: n + 1]
-    coef = np.array([r, z, psi, h, ell, lam, area, vol, en])[:, : order + 1]
+        c = c * (-1.0) ** np.arange(order + 4)
+    coef = pole_coefficients(float(h0), float(lam0), float(p), float(mat.k), c, order)
     return PoleSeries(coef)
 
 
