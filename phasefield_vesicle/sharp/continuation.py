@@ -78,11 +78,16 @@ def grid(start: float, stop: float, n: int) -> np.ndarray:
     return np.linspace(start, stop, n)
 
 
+DIRECT_LOW = 0.7  # lowest v where a spheroid guess lands on the prolate/oblate branch
+
+
 def closed_path(v, branch, mat, pressure, tol):
     """Reach a closed vesicle of reduced volume v (or pressure p) on ``branch``.
 
-    prolate/oblate: the spheroid of the target v is tried first; otherwise continuation
-    in v from 0.95 (from the spheroid there). Nonzero C is reached by continuation in C
+    prolate/oblate: the spheroid of the target v is tried first for v in [0.7, 1]
+    (there it converges onto the branch: energies equal those of the continuation from
+    0.95 to 1e-9, docs/sharp.md); otherwise continuation in v from 0.7 (below) or 0.95
+    (from the spheroid there). Nonzero C is reached by continuation in C
     when the direct start fails. (The stomatocyte branch has its own start,
     :func:`.closed.stomatocyte_path`.)
     """
@@ -102,11 +107,11 @@ def closed_path(v, branch, mat, pressure, tol):
             raise cl._fail(branch, res, f"p = {pressure}")
         return cl.closed_solution(res, branch)
 
-    v_start = 0.95
-    if abs(v - v_start) <= 0.1:
+    if DIRECT_LOW <= v <= 1.0:
         res = attempt(v, mat)
         if res.success:
             return cl.closed_solution(res, branch)
+    v_start = DIRECT_LOW if v < DIRECT_LOW else 0.95
     res0 = attempt(v_start, mat)
     c_target = float(mat.C.value(0.0))
     if not res0.success and c_target != 0.0:

@@ -70,9 +70,13 @@ class ConstantProfile(Profile):
     c: float = 0.0
 
     def value(self, s):
+        if np.ndim(s) == 0:
+            return np.float64(self.c)
         return np.full_like(np.asarray(s, dtype=float), self.c)
 
     def slope(self, s):
+        if np.ndim(s) == 0:
+            return np.float64(0.0)
         return np.zeros_like(np.asarray(s, dtype=float))
 
     def taylor(self, s0, n):
@@ -214,7 +218,7 @@ class PoleSeries:
     coef: np.ndarray  # (9, n+1)
 
     def __call__(self, u: float) -> np.ndarray:
-        return np.polynomial.polynomial.polyval(u, self.coef.T)
+        return self.coef @ (float(u) ** np.arange(self.coef.shape[1]))
 
 
 def pole_series(
