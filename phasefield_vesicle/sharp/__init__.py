@@ -1,7 +1,8 @@
 """Sharp-interface axisymmetric shapes: the source's ODE boundary-value problems.
 
-The shape equations (eq. 16)-(21), with the pressure of (eq. 14), are solved by
-:func:`scipy.integrate.solve_bvp` on a chain of meridian segments (docs/sharp.md).
+The shape equations (eq. 16)-(21), with the pressure of (eq. 14), are solved on a chain
+of meridian segments by a collocation Newton (:mod:`.collocation`: scipy's solve_bvp
+algorithm, compiled; docs/sharp.md).
 
 Public API:
 
@@ -20,8 +21,10 @@ Public API:
 * ``solve_edge(reduced_volume, anchoring_angle, wetting, ...)``: a patch whose edge
   meets a wall with conical anchoring (sec. 5, eq. 38-39);
 * ``run_scene(scene, out_dir) -> dict`` for ``model = "sharp"`` scenes (writes
-  ``result.h5`` and ``summary.json``, returns the summary), ``plot_result(out_dir,
-  png_path)``, ``load_result(out_dir)``;
+  ``result.h5`` and ``summary.json``, returns the summary), ``load_result(out_dir)``,
+  ``plot_result(out_dir, png_path)`` (from :mod:`phasefield_vesicle.viz.sharp`);
+* ``continuation.follow(step, start, start_value, values, name)``: the continuation
+  driver of every case (step halving on failure);
 * :class:`SharpSolution`: s, r, z, psi, H, lam, L, phase along the meridian from the top
   pole and energy, parts, tension, pressure, area, volume, reduced_volume,
   boundary_radius, neck_radius, residual.
@@ -33,9 +36,19 @@ from .adhesion import adhesion_path, detachment_force
 from .closed import solve_closed
 from .edge import solve_edge
 from .endocytosis import endocytosis_path, solve_endocytosis
-from .scene import load_result, plot_result, run_scene
+from .results import load_result
+from .scene import run_scene
 from .solution import SharpSolution
 from .twophase import budding_path, solve_two_phase
+
+
+def __getattr__(name: str):
+    if name == "plot_result":  # matplotlib loads only when a plot is asked for
+        from ..viz.sharp import plot_result
+
+        return plot_result
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "SharpSolution",

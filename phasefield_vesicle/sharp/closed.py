@@ -28,6 +28,7 @@ from scipy.optimize import brentq, fsolve
 from ..errors import RunFailed
 from ..shapes import spheroid_aspect_ratio, spheroid_meridian
 from .bvp import Chain, ChainResult, Meridian, Segment, chain_guess, solve_chain
+from .continuation import follow, grid
 from .equations import LAM, NV, PSI, A, E, H, L, Material, R, V, Z, regular_pole
 from .solution import (
     SharpSolution,
@@ -368,8 +369,6 @@ def stomatocyte_path(v, mat: Material, pressure, tol) -> ChainResult:
     and through its fold, so a p below the fold's, ~-1.4 at C = 0, lands on the upper,
     unstable part).
     """
-    from .continuation import follow
-
     cap = stomatocyte_max_nodes(tol)
 
     def v_step(val, prev):
@@ -495,9 +494,57 @@ def solve_closed(
         return closed_solution(res, branch)
     if branch == "stomatocyte":
         return closed_solution(stomatocyte_path(reduced_volume, mat, pressure, tol), branch)
-    from .continuation import closed_path
-
     return closed_path(reduced_volume, branch, mat, pressure, tol)
+
+
+DIRECT_LOW = 0.7  # lowest v where a spheroid guess lands on the prolate/oblate branch
+
+
+def closed_path(v, branch, mat, pressure, tol):
+    """Reach a closed vesicle of reduced volume v (or pressure p) on ``branch``.
+
+    prolate/oblate: the spheroid of the target v is tried first for v in [0.7, 1]
+    (there it converges onto the branch: energies equal those of the continuation from
+    0.95 to 1e-9, docs/sharp.md); otherwise continuation in v from 0.7 (below) or 0.95
+    (from the spheroid there). Nonzero C is reached by continuation in C
+    when the direct start fails. (The stomatocyte branch has its own start,
+    :func:`.closed.stomatocyte_path`.)
+    """
+    def attempt(v_start, material):
+        merid = spheroid_guess(v_start if v_start is not None else 1.0, branch)
+        t, Y, P = initial_closed(merid, material, pressure, lam=0.5 * (pressure or 0.0))
+        return solve_chain_closed(material, v_start, pressure, t, Y, P, tol)
+
+    def v_step(val, prev):
+        return solve_chain_closed(mat, val, pressure, *prev.guess(), tol)
+
+    if pressure is not None:
+        res = attempt(None, mat)
+        if not res.success:
+            raise _fail(branch, res, f"p = {pressure}")
+        return closed_solution(res, branch)
+
+    if DIRECT_LOW <= v <= 1.0:
+        res = attempt(v, mat)
+        if res.success:
+            return closed_solution(res, branch)
+    v_start = DIRECT_LOW if v < DIRECT_LOW else 0.95
+    res0 = attempt(v_start, mat)
+    c_target = float(mat.C.value(0.0))
+    if not res0.success and c_target != 0.0:
+        res0 = attempt(v_start, Material.of(mat.k, 0.0, mat.kG))
+
+        def c_step(val, prev):
+            m = Material.of(mat.k, val, mat.kG)
+            return solve_chain_closed(m, v_start, None, *prev.guess(), tol)
+
+        if res0.success:
+            res0 = follow(c_step, res0, 0.0, [c_target], "C")[-1][1]
+    if not res0.success:
+        raise _fail(branch, res0, f"v = {v_start} (start)")
+    n = max(2, int(np.ceil(abs(v - v_start) / 0.1)) + 1)
+    path = follow(v_step, res0, v_start, grid(v_start, v, n)[1:], "v")
+    return closed_solution(path[-1][1], branch)
 
 
 # ------------------------------------------------------------------ branch crossings

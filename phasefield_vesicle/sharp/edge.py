@@ -106,7 +106,7 @@ def edge_solution(res: ChainResult, v: float, gamma: float, sigma: float) -> Sha
         residual=res.residual,
         case="edge",
         params={
-            "anchoring_angle": gamma,
+            "anchoring_angle": math.degrees(gamma),  # degrees, as the config key
             "wetting": sigma,
             "edge_radius": re,
             "young_tension": sigma / math.cos(gamma)
@@ -127,31 +127,44 @@ def solve_edge(
     spontaneous_curvature: float = 0.0,
     gaussian_modulus: float = 0.0,
     tol: float = TOL,
+    *,
+    guess: SharpSolution | None = None,
 ) -> SharpSolution:
     """Patch on a wall with anchoring angle gamma (radians) and wetting sigma.
 
     ``reduced_volume=None`` takes the volume of the spherical cap of angle gamma (an
     exact solution for C = 0). Otherwise the volume is reached by continuation from
-    that cap.
+    that cap, or solved directly from ``guess`` (a nearby edge solution). The figures
+    give ``anchoring_angle`` in degrees, the unit of the config key.
     """
     mat = Material.of(bending_modulus, spontaneous_curvature, gaussian_modulus)
     v_cap = cap_volume(anchoring_angle)
+    v = v_cap if reduced_volume is None else reduced_volume
+    if guess is not None and guess.raw is not None:
+        res = solve_chain_edge(v, anchoring_angle, wetting, mat, *guess.raw.guess(), tol)
+        if not res.success:
+            raise _failed(res, f"v = {v:.6g}, wetting = {wetting:.6g}")
+        return edge_solution(res, v, anchoring_angle, wetting)
     lam0 = (
         wetting / math.cos(anchoring_angle) if abs(math.cos(anchoring_angle)) > 1e-9 else 0
     )
     g = cap_guess(anchoring_angle, lam0)
     first = solve_chain_edge(v_cap, anchoring_angle, wetting, mat, *g, tol)
     if not first.success:
-        raise RunFailed(
-            f"sharp solver did not converge (edge): residual {first.residual:.2e} "
-            f"at v = {v_cap:.6g} (the cap) ({first.message})"
-        )
-    if reduced_volume is None or abs(reduced_volume - v_cap) < 1e-14:
+        raise _failed(first, f"v = {v_cap:.6g} (the cap)")
+    if abs(v - v_cap) < 1e-14:
         return edge_solution(first, v_cap, anchoring_angle, wetting)
 
     def step(val, prev):
         return solve_chain_edge(val, anchoring_angle, wetting, mat, *prev.guess(), tol)
 
-    n = max(2, math.ceil(abs(reduced_volume - v_cap) / 0.05) + 1)
-    path = follow(step, first, v_cap, list(np.linspace(v_cap, reduced_volume, n)[1:]), "v")
-    return edge_solution(path[-1][1], reduced_volume, anchoring_angle, wetting)
+    n = max(2, math.ceil(abs(v - v_cap) / 0.05) + 1)
+    path = follow(step, first, v_cap, list(np.linspace(v_cap, v, n)[1:]), "v")
+    return edge_solution(path[-1][1], v, anchoring_angle, wetting)
+
+
+def _failed(res: ChainResult, where: str) -> RunFailed:
+    return RunFailed(
+        f"sharp solver did not converge (edge): residual {res.residual:.2e} "
+        f"at {where} ({res.message})"
+    )

@@ -30,8 +30,8 @@ def _plt():
 
 
 def endocytosis_figure(name: str, out: Path) -> dict:
+    from ..viz.sharp import draw_meridian
     from .endocytosis import endocytosis_path
-    from .scene import draw_meridian
 
     s0 = ENDO[name]
     values = list(np.round(np.arange(0.3, s0 + 1e-9, 0.1), 6)) or [s0]
@@ -68,8 +68,8 @@ def endocytosis_figure(name: str, out: Path) -> dict:
 
 
 def fig9(out: Path, sigmabar: float = 4.0) -> dict:
+    from ..viz.sharp import draw_meridian
     from .adhesion import adhesion_path, detachment_force
-    from .scene import draw_meridian
 
     values = list(np.round(np.linspace(0.45, 0.02, 44), 6))
     path = adhesion_path(values, sigmabar)

@@ -1,11 +1,7 @@
-"""``model = "sharp"`` scenes: run a case, store ``result.h5`` and ``summary.json``, plot.
+"""``model = "sharp"`` scenes: check the keys, dispatch to the case's solver, write the
+result (:mod:`.results`) and ``summary.json``. Plots: :mod:`phasefield_vesicle.viz.sharp`.
 
-Result layout (docs/sharp.md, "Result files"): attrs ``model = "sharp"``,
-``geometry = "axisymmetric"``, ``case``, ``scene_toml``; group ``meridian`` with the
-datasets s r z psi H lam L phase of the final (or only) solution and its figures as
-attrs; for a continuation, a group ``continuation`` with the dataset ``parameter``, one
-dataset per scalar figure (energy, tension, ...) and subgroups ``point_000`` ... holding
-each point's meridian.
+Every continuation goes through :func:`.continuation.follow` (step halving on failure).
 """
 
 from __future__ import annotations
@@ -13,18 +9,20 @@ from __future__ import annotations
 import json
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import h5py
 import numpy as np
 
 from ..config import Scene
-from ..errors import ConfigError, ResultError
-from ..io.atomic import atomic_path, write_json
+from ..errors import ConfigError
+from ..io.atomic import _jsonable, write_json
+from .continuation import follow
+from .results import load_result, write_result
 from .solution import SharpSolution
 
-FIELDS = ("s", "r", "z", "psi", "H", "lam", "L", "phase")
+__all__ = ["case_of", "load_result", "run_scene", "solve_scene"]
 
 
 def _need(scene: Scene, ok: bool, key: str, message: str) -> None:
@@ -99,31 +97,25 @@ def _closed(scene: Scene) -> tuple[list[SharpSolution], list[float] | None, dict
         v = None if sh.pressure is not None else m.reduced_volume
         return [solve_closed(v, _branch(scene), pressure=sh.pressure, **kw)], None, {}
     values = _values(scene, m.reduced_volume or 0.95)
-    sols = [solve_closed(values[0], _branch(scene), **kw)]
-    for v in values[1:]:
-        sols.append(
-            _guarded(
-                lambda v=v: solve_closed(v, _branch(scene), guess=sols[-1], **kw),
-                sols,
-                "reduced_volume",
-                v,
-            )
-        )
+    sols = _continue(
+        solve_closed(values[0], _branch(scene), **kw),
+        lambda v, prev: solve_closed(v, _branch(scene), guess=prev, **kw),
+        values,
+        "reduced_volume",
+    )
     return _cut_at_neck(sols, sh.stop_neck), values, {}
 
 
-def _guarded(fn, sols, name, value):
-    """Solve one continuation point; a failure there is retried by the shared driver."""
-    from ..errors import RunFailed
-
-    try:
-        return fn()
-    except RunFailed as err:
-        last = sols[-1].params.get(name, None) if sols else None
-        raise RunFailed(
-            f"{err} (continuation in {name} stopped before {value:g}; last "
-            f"converged point {last})"
-        ) from None
+def _continue(
+    first: SharpSolution,
+    step: Callable[[float, SharpSolution], SharpSolution],
+    values: list[float],
+    name: str,
+) -> list[SharpSolution]:
+    """``first`` (at values[0]) and the solutions at values[1:], each started from the
+    previous one by :func:`.continuation.follow`."""
+    path = follow(step, first, values[0], values[1:], name)
+    return [first, *(sol for _, sol in path)]
 
 
 def _two_phase(scene: Scene):
@@ -189,18 +181,14 @@ def _two_phase(scene: Scene):
         sols = [first, *sols]
     else:
         values = _values(scene, ph.line_tension)
-        sols = [solve_two_phase(v, ph.fraction, values[0], tol=sh.tolerance, **kw)]
-        for sig in values[1:]:
-            sols.append(
-                _guarded(
-                    lambda sig=sig: solve_two_phase(
-                        v, ph.fraction, sig, guess=sols[-1], tol=sh.tolerance, **kw
-                    ),
-                    sols,
-                    "line_tension",
-                    sig,
-                )
-            )
+        sols = _continue(
+            solve_two_phase(v, ph.fraction, values[0], tol=sh.tolerance, **kw),
+            lambda sig, prev: solve_two_phase(
+                v, ph.fraction, sig, guess=prev, tol=sh.tolerance, **kw
+            ),
+            values,
+            "line_tension",
+        )
     return _cut_at_neck(sols, sh.stop_neck), values[: len(sols)], {}
 
 
@@ -268,11 +256,23 @@ def _edge(scene: Scene):
         return [solve_edge(sh.edge_volume, gamma, sh.wetting, **kw)], None, {}
     if sh.continuation == "wetting":
         values = _values(scene, sh.wetting)
-        return [solve_edge(sh.edge_volume, gamma, w, **kw) for w in values], values, {}
+        sols = _continue(
+            solve_edge(sh.edge_volume, gamma, values[0], **kw),
+            lambda w, prev: solve_edge(sh.edge_volume, gamma, w, guess=prev, **kw),
+            values,
+            "wetting",
+        )
+        return sols, values, {}
     from .edge import cap_volume
 
     values = _values(scene, sh.edge_volume or cap_volume(gamma))
-    return [solve_edge(v, gamma, sh.wetting, **kw) for v in values], values, {}
+    sols = _continue(
+        solve_edge(values[0], gamma, sh.wetting, **kw),
+        lambda v, prev: solve_edge(v, gamma, sh.wetting, guess=prev, **kw),
+        values,
+        "reduced_volume",
+    )
+    return sols, values, {}
 
 
 CASES = {
@@ -287,60 +287,6 @@ CASES = {
 def solve_scene(scene: Scene) -> tuple[list[SharpSolution], list[float] | None, dict]:
     """The solutions of a sharp scene: one, or one per continuation point."""
     return CASES[case_of(scene)](scene)
-
-
-def _figures_json(sol: SharpSolution) -> dict[str, Any]:
-    return {k: v for k, v in sol.figures().items()}
-
-
-def write_result(
-    path: Path, scene: Scene, sols: list[SharpSolution], values: list[float] | None
-) -> None:
-    """result.h5, atomically: nothing is left behind unless the whole file is written."""
-    final = sols[-1]
-    with atomic_path(path) as tmp:
-        with h5py.File(tmp, "w") as fh:
-            fh.attrs["model"] = "sharp"
-            fh.attrs["geometry"] = "axisymmetric"
-            fh.attrs["case"] = case_of(scene)
-            fh.attrs["scene_toml"] = scene.text
-            _write_meridian(fh.create_group("meridian"), final)
-            if values is not None:
-                g = fh.create_group("continuation")
-                g.attrs["parameter_name"] = scene.sharp.continuation
-                g.create_dataset("parameter", data=np.asarray(values[: len(sols)], float))
-                for key in _scalar_keys(sols):
-                    g.create_dataset(
-                        key, data=np.array([_num(s.figures().get(key)) for s in sols])
-                    )
-                for i, s in enumerate(sols):
-                    _write_meridian(g.create_group(f"point_{i:03d}"), s)
-
-
-def _num(x):
-    return float("nan") if x is None else float(x)
-
-
-def _scalar_keys(sols):
-    keys = []
-    for k, v in sols[0].figures().items():
-        if isinstance(v, bool) or k == "nodes":
-            continue
-        if isinstance(v, int | float) or v is None:
-            keys.append(k)
-    return keys
-
-
-def _write_meridian(g: h5py.Group, sol: SharpSolution) -> None:
-    for name in FIELDS:
-        g.create_dataset(name, data=getattr(sol, name))
-    g.attrs["figures"] = json.dumps(_jsonable(sol.figures()))
-
-
-def _jsonable(d):
-    from ..io.atomic import _jsonable as j
-
-    return j(d)
 
 
 def run_scene(scene: Scene, out_dir: str | Path) -> dict:
@@ -385,127 +331,7 @@ def run_scene(scene: Scene, out_dir: str | Path) -> dict:
                 s.params["line_tension"] for s in sols
             ]
             summary["continuation"]["boundary_radius"] = [s.boundary_radius for s in sols]
-    write_result(out / "result.h5", scene, sols, values)
+    parameter = None if values is None else (scene.sharp.continuation, values)
+    write_result(out / "result.h5", scene.text, case_of(scene), sols, parameter)
     write_json(out / "summary.json", summary)
     return json.loads(json.dumps(_jsonable(summary)))
-
-
-# --------------------------------------------------------------------------- plotting
-
-
-def load_result(out_dir: str | Path) -> dict[str, Any]:
-    """The stored meridians and figures of a sharp result directory."""
-    path = Path(out_dir) / "result.h5"
-    try:
-        fh = h5py.File(path, "r")
-    except OSError as err:
-        raise ResultError(f"{path}: cannot read the result ({err})") from None
-    with fh:
-        if fh.attrs.get("model") != "sharp":
-            raise ResultError(f"{path}: not a sharp result")
-
-        def merid(g):
-            d = {k: g[k][()] for k in FIELDS}
-            d["figures"] = json.loads(g.attrs["figures"])
-            return d
-
-        out = {"case": str(fh.attrs["case"]), "final": merid(fh["meridian"]), "points": []}
-        if "continuation" in fh:
-            g = fh["continuation"]
-            out["parameter_name"] = str(g.attrs["parameter_name"])
-            out["parameter"] = g["parameter"][()]
-            out["series"] = {k: g[k][()] for k in g if isinstance(g[k], h5py.Dataset)}
-            out["points"] = [
-                merid(g[k]) for k in sorted(k for k in g if k.startswith("point_"))
-            ]
-    return out
-
-
-def draw_meridian(
-    ax,
-    d: dict,
-    *,
-    case: str,
-    color: str = "C0",
-    label: str | None = None,
-    lw: float = 1.6,
-    shift: float = 0.0,
-) -> None:
-    """Draw a stored meridian and its mirror image (x = -r): phase A / the coat solid,
-    phase B / bare membrane dashed for endocytosis, two colours for two phases."""
-    r, z, ph = d["r"], d["z"] + shift, d["phase"]
-    for sign in (1, -1):
-        lab = label if sign == 1 else None
-        if case == "endocytosis":
-            coat = ph == 0
-            ax.plot(sign * r[coat], z[coat], "-", color=color, lw=lw, label=lab)
-            bare = ~coat
-            ax.plot(sign * r[bare], z[bare], "--", color=color, lw=lw)
-        elif case == "two-phase":
-            a = ph == 0
-            ax.plot(sign * r[a], z[a], "-", color="C3", lw=lw, label=lab and f"{lab} (A)")
-            ax.plot(sign * r[~a], z[~a], "-", color=color, lw=lw)
-        else:
-            ax.plot(sign * r, z, "-", color=color, lw=lw, label=lab)
-
-
-def plot_result(out_dir: str | Path, png_path: str | Path) -> Path:
-    """Draw a stored sharp result: the meridian(s) and, for a continuation, the
-    case's curve (energy, or the pole force for adhesion) against the parameter."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    res = load_result(out_dir)
-    case = res["case"]
-    cont = bool(res["points"])
-    fig, axes = plt.subplots(1, 2 if cont else 1, figsize=(10 if cont else 5.5, 5))
-    ax = axes[0] if cont else axes
-    pts = res["points"] if cont else [res["final"]]
-    pick = (
-        pts
-        if len(pts) <= 6
-        else [pts[i] for i in np.linspace(0, len(pts) - 1, 6).astype(int)]
-    )
-    cmap = plt.get_cmap("viridis")
-    for i, d in enumerate(pick):
-        draw_meridian(
-            ax,
-            d,
-            case=case,
-            color=cmap(i / max(1, len(pick) - 1)) if cont else "C0",
-            label=_label(d, case),
-        )
-    ax.set_aspect("equal")
-    ax.set_xlabel("x (R0)" if case != "endocytosis" else "x = r H0")
-    ax.set_ylabel("z (R0)" if case != "endocytosis" else "y = z H0")
-    ax.legend(fontsize=7, loc="best")
-    ax.set_title(f"sharp {case}: E = {res['final']['figures']['energy']:.6g} k")
-    if cont:
-        ax2 = axes[1]
-        key = "pole_force" if case == "adhesion" else "energy"
-        ax2.plot(
-            res["parameter"][: len(res["series"][key])], res["series"][key], "o-", ms=3
-        )
-        ax2.set_xlabel(res["parameter_name"])
-        ax2.set_ylabel(key)
-        ax2.grid(alpha=0.3)
-    fig.tight_layout()
-    png_path = Path(png_path)
-    fig.savefig(png_path, dpi=130)
-    plt.close(fig)
-    return png_path
-
-
-def _label(d: dict, case: str) -> str:
-    f = d["figures"]
-    if case == "endocytosis":
-        return f"sbar0 = {f['sbar0']:.3g}"
-    if case == "adhesion":
-        return f"alpha_c = {f['contact_area']:.3g}, F = {f['pole_force']:.3g}"
-    if case == "two-phase":
-        return f"sigma = {f['line_tension']:.3g}"
-    if case == "edge":
-        return f"v = {f['reduced_volume']:.3g}"
-    return f"v = {f['reduced_volume']:.3g}"
