@@ -187,7 +187,7 @@ class Factorization:
             gs.append(g)
             rhs[ns * j : ns * (j + 1)] = carry
         rhs[n:] = bc_res
-        u = lu_solve(self.lu, rhs)
+        u = lu_solve(self.lu, rhs, check_finite=False)
         ya, yb, p = u[:n], u[n : 2 * n], u[2 * n :]
         y = np.concatenate(
             [
@@ -352,7 +352,15 @@ def _rms(fun, sol, x, h, p, r_mid, f_mid):
 
 def solve(prob: Problem, x, y, p, tol: float, max_nodes: int, bc_tol: float) -> Result:
     """scipy.integrate.solve_bvp(fun, bc, x, y, p, tol=tol, max_nodes=max_nodes,
-    bc_tol=bc_tol), with the compiled Jacobian and structured linear solve."""
+    bc_tol=bc_tol), with the compiled Jacobian and structured linear solve.
+
+    Overflow in a diverging iterate is not warned about: it shows in the result (a
+    residual that is not small, or ``success`` False)."""
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        return _solve(prob, x, y, p, tol, max_nodes, bc_tol)
+
+
+def _solve(prob: Problem, x, y, p, tol, max_nodes, bc_tol) -> Result:
     x = np.asarray(x, float)
     y = np.array(y, float)
     p = np.array(p, float)
