@@ -1,6 +1,7 @@
 """Closed one-phase vesicles: exact spheres, the virial identity, dE/dV = p."""
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -79,6 +80,9 @@ def test_unknown_branch():
 
 def test_failure_is_reported():
     """No closed shape has v > 1: the continuation stops with a one-line RunFailed that
-    names the residual and the last parameter reached."""
-    with pytest.raises(RunFailed, match=r"residual .* last converged v"):
-        solve_closed(1.05)
+    names the residual and the last parameter reached, and the overflow of its diverging
+    Newton iterates does not leak out as a warning."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(RunFailed, match=r"residual .* last converged v"):
+            solve_closed(1.05)

@@ -4,6 +4,7 @@ import json
 import math
 
 import h5py
+import numpy as np
 import pytest
 
 from phasefield_vesicle.config import builtin_config, load_scene
@@ -90,3 +91,29 @@ def test_bad_keys_are_config_errors(tmp_path):
     scene = load_scene(builtin_config("sharp_closed"), ['sharp.continuation="sbar0"'])
     with pytest.raises(ConfigError, match=r"sharp\.continuation"):
         run_scene(scene, tmp_path)
+
+
+def test_edge_summary_gives_the_anchoring_angle_in_degrees(tmp_path):
+    scene = load_scene(builtin_config("sharp_edge"), ['sharp.continuation="none"'])
+    summary = run_scene(scene, tmp_path)
+    assert summary["anchoring_angle"] == pytest.approx(scene.sharp.anchoring_angle)
+
+
+def test_two_phase_legend_has_each_point_in_its_colour():
+    """Each continuation point's legend entry carries that point's colour (phase A
+    solid, phase B dashed, both in it)."""
+    import matplotlib.pyplot as plt
+
+    from phasefield_vesicle.viz.sharp import draw_meridian
+
+    u = np.linspace(0.0, np.pi, 50)
+    d = {"r": np.sin(u), "z": np.cos(u), "phase": (u > 0.5).astype(np.int8)}
+    fig, ax = plt.subplots()
+    colours = ["tab:blue", "tab:green", "tab:purple"]
+    for i, c in enumerate(colours):
+        draw_meridian(ax, d, case="two-phase", color=c, label=f"point {i}")
+    legend = ax.legend()
+    got = [h.get_color() for h in legend.legend_handles]
+    plt.close(fig)
+    assert got == colours
+    assert {ln.get_color() for ln in ax.lines} == set(colours)
