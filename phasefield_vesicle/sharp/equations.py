@@ -26,7 +26,6 @@ The state vector of one segment is ``y = [r, z, psi, H, L, lam, a, V, e]``.
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass
 
@@ -267,9 +266,7 @@ def pole_state(series: PoleSeries, u: float, direction: int = 1) -> np.ndarray:
     return y
 
 
-@functools.lru_cache(maxsize=4096)
-def _cached_series(h0, lam0, p, mat, s_pole, order, direction):
-    return pole_series(h0, lam0, p, mat, s_pole, order, direction)
+_POLE_STATES: dict[tuple, np.ndarray] = {}
 
 
 def regular_pole(
@@ -286,17 +283,28 @@ def regular_pole(
 
     For uniform C, lambda is constant and lambda(0) = lam_at_u; otherwise lambda(0) is
     found by fixed-point iteration (lambda depends on lambda(0) only from u^3 on).
+    States are cached by their arguments (boundary residuals and their difference
+    quotients ask for the same ones repeatedly) and returned read-only.
     """
-    h0, lam_at_u, p, s_pole = float(h0), float(lam_at_u), float(p), float(s_pole)
+    h0, lam_at_u, p, s_pole, u = float(h0), float(lam_at_u), float(p), float(s_pole), float(u)
     if mat.C.constant:
         s_pole = 0.0  # the series does not depend on where the pole is
+    key = (h0, lam_at_u, p, mat.k, mat.C.coefficients(), s_pole, direction, order, u)
+    y = _POLE_STATES.get(key)
+    if y is not None:
+        return y
     lam0 = lam_at_u
-    ser = _cached_series(h0, lam0, p, mat, s_pole, order, direction)
+    ser = pole_series(h0, lam0, p, mat, s_pole, order, direction)
     if not mat.C.constant:
         for _ in range(3):
             lam0 += lam_at_u - ser(u)[LAM]
-            ser = _cached_series(h0, lam0, p, mat, s_pole, order, direction)
-    return pole_state(ser, u, direction)
+            ser = pole_series(h0, lam0, p, mat, s_pole, order, direction)
+    y = pole_state(ser, u, direction)
+    y.flags.writeable = False
+    if len(_POLE_STATES) > 8192:
+        _POLE_STATES.clear()
+    _POLE_STATES[key] = y
+    return y
 
 
 # --------------------------------------------------------------------------- loaded pole
