@@ -4,11 +4,14 @@ and today's side by side in one run.
     PYTHONPATH=. python benchmarks/sharp_speed.py [--repeats 3]
 
 The old package is exported with ``git archive c11b087`` into a temporary directory;
-each version runs the same cases in its own process (``--worker``), after one warm-up
-round (numba's cached kernels load, scipy imports), and the versions alternate per
-repeat so that both see the same machine load. The CSV gives the fastest repeat and the
-median of each case and version, the energies of both (the same answer), and the
-machine's 1-minute load average during the run: benchmarks/results/sharp_speed.csv.
+each version runs the same cases in its own process (``--worker``, one thread: numba,
+OpenBLAS, OpenMP), after one warm-up round (numba's cached kernels load, scipy
+imports), and the versions alternate per repeat so that both see the same machine load.
+The CSV gives, for wall-clock and for the process's CPU time (on a shared machine the
+CPU time is the closer estimate of an unloaded wall time), the fastest repeat and the
+median of each case and version, the speed-up of the fastest repeats, the energies of
+both versions (the same answer), and the machine's 1-minute load average during the
+run: benchmarks/results/sharp_speed.csv.
 """
 
 from __future__ import annotations
@@ -33,14 +36,19 @@ ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "benchmarks" / "results" / "sharp_speed.csv"
 
 
-def _timed(fn: Callable[[], object]) -> tuple[float, object]:
-    t0 = time.perf_counter()
+def _timed(fn: Callable[[], object]) -> tuple[tuple[float, float], object]:
+    """((wall s, CPU s of this process), fn())."""
+    t0, c0 = time.perf_counter(), time.process_time()
     out = fn()
-    return time.perf_counter() - t0, out
+    return (time.perf_counter() - t0, time.process_time() - c0), out
 
 
-def cases() -> dict[str, tuple[str, Callable[[], tuple[float, float]]]]:
-    """name -> (what is timed, fn() -> (seconds per solve, energy))."""
+def _per(dt: tuple[float, float], n: int) -> tuple[float, float]:
+    return dt[0] / n, dt[1] / n
+
+
+def cases() -> dict[str, tuple[str, Callable[[], tuple[tuple[float, float], float]]]]:
+    """name -> (what is timed, fn() -> ((wall s, CPU s) per solve, energy))."""
     from phasefield_vesicle.sharp import (
         adhesion_path,
         budding_path,
@@ -62,17 +70,22 @@ def cases() -> dict[str, tuple[str, Callable[[], tuple[float, float]]]]:
 
         def run():
             sol = start()
-            t0 = time.perf_counter()
-            for v in values:
-                sol = step(v, sol)
-            return (time.perf_counter() - t0) / len(values), sol.energy
+
+            def walk():
+                s = sol
+                for v in values:
+                    s = step(v, s)
+                return s
+
+            dt, last = _timed(walk)
+            return _per(dt, len(values)), last.energy
 
         return run
 
     def path(fn, n):
         def run():
             dt, sols = _timed(fn)
-            return dt / n, sols[-1].energy
+            return _per(dt, n), sols[-1].energy
 
         return run
 
@@ -155,13 +168,18 @@ def worker(repeats: int) -> None:
     out = {}
     for name, (what, fn) in todo.items():
         runs = [fn() for _ in range(repeats)]
-        out[name] = {"what": what, "seconds": [r[0] for r in runs], "energy": runs[-1][1]}
+        out[name] = {
+            "what": what,
+            "wall": [r[0][0] for r in runs],
+            "cpu": [r[0][1] for r in runs],
+            "energy": runs[-1][1],
+        }
     print(json.dumps(out))
 
 
 def _run_worker(pythonpath: Path, repeats: int) -> dict:
-    env = dict(os.environ, PYTHONPATH=str(pythonpath))
-    env.setdefault("NUMBA_NUM_THREADS", "1")
+    one = {k: "1" for k in ("NUMBA_NUM_THREADS", "OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")}
+    env = dict(os.environ, PYTHONPATH=str(pythonpath), **one)
     res = subprocess.run(
         [sys.executable, __file__, "--worker", "--repeats", str(repeats)],
         env=env,
@@ -203,22 +221,18 @@ def main() -> None:
                 print(f"repeat {i + 1}/{args.repeats}: {version} done", flush=True)
     rows = []
     for name, first in runs["new"][0].items():
-        t_old = [r[name]["seconds"][0] for r in runs["old"]]
-        t_new = [r[name]["seconds"][0] for r in runs["new"]]
-        rows.append(
-            {
-                "case": name,
-                "timed": first["what"],
-                "old_min_s": round(min(t_old), 4),
-                "new_min_s": round(min(t_new), 4),
-                "old_median_s": round(statistics.median(t_old), 4),
-                "new_median_s": round(statistics.median(t_new), 4),
-                "speedup_min": round(min(t_old) / min(t_new), 1),
-                "old_energy": runs["old"][-1][name]["energy"],
-                "new_energy": runs["new"][-1][name]["energy"],
-                "load_avg_1min": f"{min(loads):.1f}-{max(loads):.1f}",
-            }
-        )
+        row = {"case": name, "timed": first["what"]}
+        for clock in ("wall", "cpu"):
+            t = {v: [r[name][clock][0] for r in runs[v]] for v in runs}
+            row[f"old_{clock}_min_s"] = round(min(t["old"]), 4)
+            row[f"new_{clock}_min_s"] = round(min(t["new"]), 4)
+            row[f"old_{clock}_median_s"] = round(statistics.median(t["old"]), 4)
+            row[f"new_{clock}_median_s"] = round(statistics.median(t["new"]), 4)
+            row[f"speedup_{clock}"] = round(min(t["old"]) / min(t["new"]), 1)
+        row["old_energy"] = runs["old"][-1][name]["energy"]
+        row["new_energy"] = runs["new"][-1][name]["energy"]
+        row["load_avg_1min"] = f"{min(loads):.1f}-{max(loads):.1f}"
+        rows.append(row)
         print(rows[-1], flush=True)
     OUT.parent.mkdir(parents=True, exist_ok=True)
     with OUT.open("w", newline="") as fh:

@@ -15,8 +15,10 @@ def describe(scene: Scene) -> str:
     """A readable plan: fields, energy terms, constraints, grid, stepper, memory, cost."""
     head = [f"scene '{scene.name}': model {scene.scene.model}, geometry {scene.scene.geometry}"]
     if scene.scene.model == "sharp":
-        return "\n".join([*head, "  axisymmetric shape equations solved by scipy "
-                          "solve_bvp (no grid, no fields); milliseconds per solve"])
+        return "\n".join([*head, "  axisymmetric shape equations solved by a compiled "
+                          "collocation Newton (no grid, no fields); about 20 ms of CPU a "
+                          "continuation point, 20-35 ms a closed shape from scratch "
+                          "(docs/sharp.md, Timings)"])
     setup = build(scene)
     grid, model, d = setup.grid, setup.model, scene.dynamics
     n = int(np.prod(grid.shape))

@@ -165,15 +165,7 @@ def solve_chain(
     rms = float(np.max(res.rms_residuals)) if res.rms_residuals is not None else np.inf
     ok = bool(res.success) and np.all(np.isfinite(res.y)) and bres < 1e3 * tol
     return ChainResult(
-        chain,
-        res.x,
-        res.y,
-        res.p,
-        res.sol,
-        ok,
-        res.message,
-        max(rms, bres),
-        len(res.x),
+        chain, res.x, res.y, res.p, res.sol, ok, res.message, max(rms, bres), len(res.x)
     )
 
 

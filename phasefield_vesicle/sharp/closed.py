@@ -497,19 +497,20 @@ def solve_closed(
     return closed_path(reduced_volume, branch, mat, pressure, tol)
 
 
-DIRECT_LOW = 0.7  # lowest v where a spheroid guess lands on the prolate/oblate branch
+DIRECT_LOW = 0.7  # C = 0: lowest v where the spheroid lands on the prolate/oblate branch
 
 
 def closed_path(v, branch, mat, pressure, tol):
     """Reach a closed vesicle of reduced volume v (or pressure p) on ``branch``.
 
-    prolate/oblate: the spheroid of the target v is tried first for v in [0.7, 1]
-    (there it converges onto the branch: energies equal those of the continuation from
-    0.95 to 1e-9, docs/sharp.md); otherwise continuation in v from 0.7 (below) or 0.95
-    (from the spheroid there). Nonzero C is reached by continuation in C
-    when the direct start fails. (The stomatocyte branch has its own start,
-    :func:`.closed.stomatocyte_path`.)
+    prolate/oblate: the spheroid of the target v is tried first, for v in [0.7, 1] at
+    C = 0 (there it converges onto the branch: energies equal those of the continuation
+    from 0.95 to 1e-9, docs/sharp.md), within 0.1 of 0.95 otherwise; failing that, by
+    continuation in v from the spheroid at 0.7 (C = 0, v below) or 0.95. Nonzero C is
+    reached by continuation in C when the start fails. (The stomatocyte branch has its
+    own start, :func:`stomatocyte_path`.)
     """
+
     def attempt(v_start, material):
         merid = spheroid_guess(v_start if v_start is not None else 1.0, branch)
         t, Y, P = initial_closed(merid, material, pressure, lam=0.5 * (pressure or 0.0))
@@ -524,13 +525,14 @@ def closed_path(v, branch, mat, pressure, tol):
             raise _fail(branch, res, f"p = {pressure}")
         return closed_solution(res, branch)
 
-    if DIRECT_LOW <= v <= 1.0:
+    c_target = float(mat.C.value(0.0))
+    low = DIRECT_LOW if c_target == 0.0 else 0.85
+    if low <= v <= 1.0:
         res = attempt(v, mat)
         if res.success:
             return closed_solution(res, branch)
-    v_start = DIRECT_LOW if v < DIRECT_LOW else 0.95
+    v_start = low if v < low and c_target == 0.0 else 0.95
     res0 = attempt(v_start, mat)
-    c_target = float(mat.C.value(0.0))
     if not res0.success and c_target != 0.0:
         res0 = attempt(v_start, Material.of(mat.k, 0.0, mat.kG))
 
