@@ -86,18 +86,25 @@ def _eliminate(D0, D1, Pc):
     ncol = 2 * ns + nz
     W = np.zeros((max(m1 - 1, 0), 2 * ns, ncol))
     piv = np.zeros((max(m1 - 1, 0), ns), dtype=np.int64)
-    C = D1[0].copy()
-    Z = np.empty((ns, nz))
-    Z[:, :ns] = D0[0]
-    Z[:, ns:] = Pc[0]
+    carry = np.empty((ns, ns + nz))  # [C | Z], written as plain loops (compiles fast)
+    for r in range(ns):
+        for q in range(ns):
+            carry[r, q] = D1[0, r, q]
+            carry[r, ns + q] = D0[0, r, q]
+        for q in range(k):
+            carry[r, 2 * ns + q] = Pc[0, r, q]
     ok = True
     for i in range(1, m1):
         w = W[i - 1]
-        w[:ns, :ns] = C
-        w[:ns, 2 * ns :] = Z
-        w[ns:, :ns] = D0[i]
-        w[ns:, ns : 2 * ns] = D1[i]
-        w[ns:, 3 * ns :] = Pc[i]
+        for r in range(ns):
+            for q in range(ns):
+                w[r, q] = carry[r, q]
+                w[ns + r, q] = D0[i, r, q]
+                w[ns + r, ns + q] = D1[i, r, q]
+            for q in range(nz):
+                w[r, 2 * ns + q] = carry[r, ns + q]
+            for q in range(k):
+                w[ns + r, 3 * ns + q] = Pc[i, r, q]
         for c in range(ns):
             best, pr = abs(w[c, c]), c
             for r in range(c + 1, 2 * ns):
@@ -117,9 +124,10 @@ def _eliminate(D0, D1, Pc):
                 if f != 0.0:
                     for q in range(c + 1, ncol):
                         w[r, q] -= f * w[c, q]
-        C = w[ns:, ns : 2 * ns].copy()
-        Z = w[ns:, 2 * ns :].copy()
-    return W, piv, C, Z, ok
+        for r in range(ns):
+            for q in range(ns + nz):
+                carry[r, q] = w[ns + r, ns + q]
+    return W, piv, carry[:, :ns].copy(), carry[:, ns:].copy(), ok
 
 
 @nb.njit(cache=True)
