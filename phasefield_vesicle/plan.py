@@ -17,7 +17,7 @@ def describe(scene: Scene) -> str:
     if scene.scene.model == "sharp":
         return "\n".join([*head, "  axisymmetric shape equations solved by a compiled "
                           "collocation Newton (no grid, no fields); about 20 ms of CPU a "
-                          "continuation point, 20-35 ms a closed shape from scratch "
+                          "continuation point, 20-30 ms a closed shape from scratch "
                           "(docs/sharp.md, Timings)"])
     setup = build(scene)
     grid, model, d = setup.grid, setup.model, scene.dynamics
