@@ -380,6 +380,110 @@ class SharpSection:
                            low=1e-12, high=1e-2)
 
 
+# ------------------------------------------------- substrate and loads (issue 15)
+
+
+@dataclass(frozen=True)
+class SubstrateSection:
+    """``[substrate]``: a flat, impenetrable substrate the membrane adheres to (sec. 6;
+    phase-field scenes; derivation in docs/theory.md, eq. A1-A6)."""
+
+    normal: str = key(
+        "z", doc="grid axis normal to the substrate; the vesicle lies on its + side "
+        "(axisymmetric: 'z' only)", choices=("x", "y", "z"),
+    )
+    height: float | None = key(
+        None, doc="position of the substrate plane along `normal`; default: the lowest "
+        "point of the initial shape (touching it); must not cut the initial shape",
+        unit="R0", low=-1e3, high=1e3,
+    )
+    adhesion: float = key(
+        0.0, doc="w, adhesion energy per contact area (sharp limit -w x contact area; "
+        "the sharp solver's sigmabar)", unit="k/R0^2", low=0.0, high=1e3,
+    )
+    adhesion_phases: tuple[float, ...] | None = key(
+        None, doc="[w_A, w_B], phase-dependent w of a two-phase scene (replaces "
+        "`adhesion`)", unit="k/R0^2", low=0.0, high=1e3, length=(2,),
+    )
+    adhesion_profile: str | None = key(
+        None, doc="w as an expression of the in-plane coordinates (3d: the two axes other "
+        "than `normal`, e.g. 'x', 'y'; axisymmetric: 'r'), e.g. "
+        "'4 * (1 + tanh(5 * sin(3 * x))) / 2'; whitelisted functions tanh exp sin cos "
+        "sqrt abs log min max, never eval'd; replaces `adhesion`; must be >= 0",
+        unit="k/R0^2",
+    )
+    range: float | None = key(
+        None, doc="ell, range of the contact potential of the membrane's centre height: "
+        "full attraction at the plane, none beyond ell; default: grid.interface_width / 4",
+        unit="R0", low=0.0, high=1.0, low_open=True,
+    )
+    repulsion: float = key(
+        100.0, doc="beta, energy per area of a membrane centre below the plane (more than "
+        "ell below it): the substrate's impenetrability, well above w", unit="k/R0^2",
+        low=0.0, high=1e5, low_open=True,
+    )
+
+
+@dataclass(frozen=True)
+class LoadSection:
+    """``[load]``: external loads of phase-field scenes: a fixed osmotic pressure instead
+    of the volume constraint, and a point force at the top pole (eq. 43-44)."""
+
+    pressure: float | None = key(
+        None, doc="fix the pressure difference p (inside minus outside) instead of the "
+        "volume: the energy gets -p V and the volume is free (the summary reports it); "
+        "0 is the sharp adhesion model's condition (eq. 48)", unit="k/R0^3",
+        low=-1e4, high=1e4,
+    )
+    pole_height: float | None = key(
+        None, doc="hold the top pole (on the axis) at this height above the substrate "
+        "plane, or above z = 0 without a substrate; the multiplier is the pole force F "
+        "(summary: pole_force = F / (2 pi k / R0), the sharp solver's Fbar, eq. 51; > 0 "
+        "pulls away from the substrate); axisymmetric only", unit="R0", low=0.0,
+        high=1e3, low_open=True,
+    )
+
+
+def _check_substrate(scene: Scene) -> None:
+    """Cross-key checks of [substrate] and [load] (the geometry checks need the grid:
+    scene.py)."""
+    src, s, ld = scene.source, scene.substrate, scene.load
+    phase_field = scene.scene.model == "phase-field"
+    axisymmetric = scene.scene.geometry == "axisymmetric"
+    if s is not None:
+        if not phase_field:
+            raise ConfigError(src, "[substrate]", "applies to phase-field scenes (sharp: "
+                              "[sharp] case = 'adhesion')")
+        if axisymmetric and s.normal != "z":
+            raise ConfigError(src, "substrate.normal", f"got {s.normal!r}; allowed on the "
+                              "axisymmetric grid: 'z' (the axis)")
+        if s.adhesion_phases is not None and scene.phases is None:
+            raise ConfigError(src, "substrate.adhesion_phases", "needs a [phases] section "
+                              "(one phase: substrate.adhesion)")
+        if s.adhesion_profile is not None:
+            if s.adhesion_phases is not None:
+                raise ConfigError(src, "substrate.adhesion_profile", "give either "
+                                  "adhesion_profile or adhesion_phases, not both")
+            from .expressions import compile_expression
+
+            compile_expression(s.adhesion_profile, substrate_plane_axes(scene), src,
+                               "substrate.adhesion_profile")
+    if ld is not None:
+        if not phase_field:
+            raise ConfigError(src, "[load]", "applies to phase-field scenes (sharp: "
+                              "[sharp] pressure, case = 'adhesion')")
+        if ld.pole_height is not None and not axisymmetric:
+            raise ConfigError(src, "load.pole_height", "the pole load needs the "
+                              "axisymmetric grid")
+
+
+def substrate_plane_axes(scene: Scene) -> tuple[str, ...]:
+    """Variables of substrate.adhesion_profile: the in-plane coordinates."""
+    if scene.scene.geometry == "axisymmetric":
+        return ("r",)
+    return tuple(a for a in "xyz" if a != scene.substrate.normal)
+
+
 @dataclass(frozen=True)
 class Scene:
     """A validated scene: one frozen object per TOML section, plus where it came from."""
@@ -391,6 +495,8 @@ class Scene:
     output: OutputSection = field(default_factory=OutputSection)
     phases: PhasesSection | None = None
     sharp: SharpSection = field(default_factory=SharpSection)
+    substrate: SubstrateSection | None = None
+    load: LoadSection | None = None
     source: str = "<scene>"
     text: str = ""
 
@@ -407,9 +513,11 @@ SECTIONS: dict[str, type] = {
     "output": OutputSection,
     "phases": PhasesSection,
     "sharp": SharpSection,
+    "substrate": SubstrateSection,
+    "load": LoadSection,
 }
 #: Sections that exist only when the file has them (a one-phase scene has no [phases]).
-OPTIONAL = {"phases"}
+OPTIONAL = {"phases", "substrate", "load"}
 
 
 # --------------------------------------------------------------------------- parsing
@@ -522,6 +630,7 @@ def scene_from_dict(data: dict, source: str = "<scene>", text: str = "") -> Scen
     }
     scene = Scene(**sections, source=source, text=text)
     _check_consistency(scene)
+    _check_substrate(scene)
     return scene
 
 

@@ -31,10 +31,13 @@ def describe(scene: Scene) -> str:
                   f"sigma = {p.line_tension:g}, xi = {p.interface_width:g}, "
                   f"fraction of A = {p.fraction:g}")
     lines.append("  energy terms: " + ", ".join(t.name for t in model.terms) + f" ({moduli})")
+    targets = ", ".join(f"{c.name} = {t:.6f}"
+                        for c, t in zip(model.constraints, model.targets, strict=True))
     lines.append("  constraints (Lagrange multipliers): "
                  + ", ".join(c.name for c in model.constraints)
-                 + f"; targets A = {model.targets[0]:.6f}, V = {model.targets[1]:.6f} "
+                 + f"; targets {targets} "
                  f"(v of the initial phi = 0 surface: {setup.reduced_volume:.4f})")
+    lines.extend(_substrate_lines(scene, model))
     kind = "cylindrical (r, z), Neumann" if grid.geometry == "axisymmetric" else "periodic 3D"
     box = [float(b[1] - b[0]) for b in grid.pde_grid.axes_bounds]
     lines.append(f"  grid: {kind}, cells {list(grid.shape)}, box {[round(b, 4) for b in box]}, "
@@ -69,9 +72,41 @@ def describe(scene: Scene) -> str:
             cost = t_eval * 4 + t_lu
         else:
             cost = t_eval * 4
+    lines.append("  per term: " + ", ".join(f"{name} {1e3 * t:.2f} ms"
+                                          for name, t in _term_costs(model, x).items()))
     lines.append(f"  memory: about {mem / 2**20:.0f} MiB")
     lines.append(f"  cost: one energy evaluation {1e3 * t_eval:.2f} ms; one step about "
                  f"{1e3 * cost:.1f} ms (measured on this machine)")
     lines.append(f"  stops at: relative dissipation rate < {d.tolerance:g}, t >= {d.t_end:g}, "
                  f"or {d.max_steps} steps; snapshot every {scene.output.every} steps")
     return "\n".join(lines)
+
+
+def _substrate_lines(scene: Scene, model) -> list[str]:
+    """The substrate and loads a scene adds, in words."""
+    out = []
+    for term in model.terms:
+        if term.name == "adhesion":
+            w = term.w if term.phases else f"{float(term.w.min()):g}..{float(term.w.max()):g}"
+            axis = "xyz"[term.axis] if scene.scene.geometry == "3d" else "z"
+            out.append(f"  substrate: plane {axis} = {term.height:g}, w = {w}, range "
+                       f"{term.ell:g}, repulsion {term.beta:g}")
+        if term.name == "pressure":
+            out.append(f"  pressure: fixed p = {term.p:g} (no volume constraint)")
+    load = scene.load
+    if load is not None and load.pressure == 0.0:
+        out.append("  pressure: fixed p = 0 (no volume constraint)")
+    return out
+
+
+def _term_costs(model, x: np.ndarray) -> dict[str, float]:
+    """Seconds of one evaluation of each energy term (gradient included)."""
+    from .model import Workspace
+
+    costs = {}
+    for term in model.terms:
+        grad = np.zeros_like(x)
+        t0 = time.perf_counter()
+        term.contribute(Workspace(model.grid, x), grad)
+        costs[term.name] = time.perf_counter() - t0
+    return costs

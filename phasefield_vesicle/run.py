@@ -120,13 +120,14 @@ class Recorder:
         rate = dissipation / max(abs(ev.energy), 1.0)
         rel = np.abs(ev.constraints - model.targets) / model.scales
         self.drift = max(self.drift, float(rel.max()))
+        values = {c.name: v for c, v in zip(model.constraints, ev.constraints, strict=True)}
+        mus = {c.name: v for c, v in zip(model.constraints, mu, strict=True)}
         row = {
             "step": step, "t": t, "dt": dt, "energy": ev.energy,
             **{f"energy_{k}": v for k, v in ev.parts.items()},
-            **{c.name: v for c, v in zip(model.constraints, ev.constraints, strict=True)},
-            "tension": mu[0], "pressure": -mu[1],
-            **{f"multiplier_{c.name}": v for c, v in zip(model.constraints[2:], mu[2:],
-                                                          strict=True)},
+            **values, **free_volume(self.setup, state, values),
+            "tension": mus.pop("area"), "pressure": self._pressure(mus),
+            **{f"multiplier_{k}": v for k, v in mus.items()},
             "rate": rate, "residual": residual, "neck": np.nan if neck is None else neck,
             "rejected": rejected,
         }
@@ -143,6 +144,13 @@ class Recorder:
                 self.writer.flush(force=due)
         self.progress.update(step, t, ev.energy, rate)
         return rate
+
+    def _pressure(self, mus: dict) -> float:
+        """-mu of the volume constraint (popped from ``mus``), or the fixed pressure."""
+        if "volume" in mus:
+            return -mus.pop("volume")
+        load = self.setup.scene.load
+        return load.pressure if load is not None and load.pressure is not None else 0.0
 
     def _watch_neck(self, step: int, t: float, state: np.ndarray) -> float | None:
         """Record a pinch-off event when the neck falls below the resolvable width
@@ -200,6 +208,15 @@ class Recorder:
             self.writer.flush(force=True)
             self.writer.write_summary(summary)
         return summary
+
+
+def free_volume(setup: Setup, state: np.ndarray, values: dict) -> dict:
+    """The diffuse volume where no constraint holds it (a fixed pressure), else {}."""
+    if "volume" in values:
+        return {}
+    from .model import VolumeConstraint, Workspace
+
+    return {"volume": VolumeConstraint().value(Workspace(setup.grid, state))}
 
 
 def make_summary(setup: Setup, last: dict, reason: str, wall: float, drift: float,

@@ -13,6 +13,8 @@ from .model import AreaConstraint, BendingTerm, Model, VolumeConstraint
 from .model.constraints import CentreConstraint, PhaseAreaConstraint
 from .model.gaussian import GaussianTerm
 from .model.line import LineTerm
+from .model.load import PoleHeightConstraint, PressureTerm
+from .model.substrate import SubstrateTerm
 from .shapes import MeridianDistance, cap_arclength, initial_meridian
 from .units import BENDING_CONSTANT, SQRT2
 
@@ -93,7 +95,10 @@ def build(scene: Scene) -> Setup:
         )
     else:
         state, model = _two_phase(scene, grid, phi, arc, meridian, rho, z)
+    pole = apply_substrate_and_loads(scene, grid, model, meridian)
     model.targets = model.constraint_values(state)
+    if pole is not None:
+        model.targets[-1] = pole
     return Setup(scene, grid, model, state, meridian, v0)
 
 
@@ -189,3 +194,95 @@ def explicit_dt_estimate(grid: GridBackend, k: float, eps: float) -> float:
     rho = 2 * k * BENDING_CONSTANT * (eps * lmax**2 + 4 * lmax / eps + 4 / eps**3)
     return 2.0 / rho
 
+
+
+AXES = "xyz"
+#: default range of the contact potential, ell = RANGE_FACTOR eps: the equilibrium energy
+#: errs by O(ell^(1/2)) (docs/theory.md, eq. A7), so ell is kept below eps, which bounds
+#: how well the profile locates the membrane's centre
+RANGE_FACTOR = 0.25
+
+
+def substrate_axis(scene: Scene) -> int:
+    """Grid axis normal to the substrate (the axisymmetric grid's z is axis 1)."""
+    if scene.scene.geometry == "axisymmetric":
+        return 1
+    return AXES.index(scene.substrate.normal)
+
+
+def substrate_height(scene: Scene, meridian: np.ndarray) -> tuple[float, float]:
+    """(substrate plane, lowest point of the initial shape) along the substrate normal."""
+    normal_is_z = scene.scene.geometry == "axisymmetric" or scene.substrate.normal == "z"
+    lowest = float(meridian[:, 1].min() if normal_is_z else -meridian[:, 0].max())
+    height = scene.substrate.height
+    return (lowest if height is None else height), lowest
+
+
+def adhesion_strength(scene: Scene, grid: GridBackend, axis: int):
+    """w: the number, the pair [w_A, w_B], or the profile evaluated on every cell."""
+    s = scene.substrate
+    if s.adhesion_phases is not None:
+        return tuple(s.adhesion_phases)
+    if s.adhesion_profile is None:
+        return s.adhesion
+    from .config import substrate_plane_axes
+    from .expressions import compile_expression
+
+    names = substrate_plane_axes(scene)
+    key = "substrate.adhesion_profile"
+    profile = compile_expression(s.adhesion_profile, names, scene.source, key)
+    if grid.geometry == "axisymmetric":
+        coords = {"r": grid.meridian_coordinates()[0]}
+    else:
+        cells = grid.pde_grid.cell_coords
+        coords = {a: cells[..., AXES.index(a)] for a in names}
+    values = np.broadcast_to(profile(**coords), grid.shape)
+    if not np.all(np.isfinite(values)) or values.min() < 0:
+        raise ConfigError(scene.source, key, "must be finite and >= 0 on every cell "
+                          f"(min {np.nanmin(values):.4g})")
+    return values
+
+
+def apply_substrate_and_loads(scene: Scene, grid: GridBackend, model: Model,
+                              meridian: np.ndarray) -> float | None:
+    """Add what [substrate] and [load] ask for to a built model: the adhesion term (and
+    the release of the centre along the substrate normal, where the vesicle now rests),
+    the pressure term in place of the volume constraint, the pole-height constraint.
+    Returns the pole's target height (None without a pole load)."""
+    s, ld, eps = scene.substrate, scene.load, scene.grid.interface_width
+    base = 0.0
+    if s is not None:
+        axis = substrate_axis(scene)
+        height, lowest = substrate_height(scene, meridian)
+        if height > lowest + 1e-9:
+            raise ConfigError(scene.source, "substrate.height",
+                              f"{height:g} cuts the initial shape (its lowest point along "
+                              f"{s.normal} is {lowest:.4g}); allowed: <= {lowest:.4g}")
+        bottom = float(grid.pde_grid.axes_bounds[axis][0])
+        if height - bottom < 4 * eps:
+            raise ConfigError(scene.source, "substrate.height",
+                              f"{height:g} lies within 4 interface widths of the box's end "
+                              f"at {bottom:.4g}; allowed: >= {bottom + 4 * eps:.4g} (or "
+                              "enlarge grid.box)")
+        term = SubstrateTerm(grid, eps, axis, height, adhesion_strength(scene, grid, axis),
+                             s.range or RANGE_FACTOR * eps, s.repulsion)
+        model.terms.append(term)
+        model.stabilization[0] = term.stabilize(model.stabilization[0])
+        centre = f"centre_{'z' if grid.geometry == 'axisymmetric' else s.normal}"
+        model.constraints = [c for c in model.constraints if c.name != centre]
+        base = height
+    if ld is None:
+        return None
+    if ld.pressure is not None:
+        model.constraints = [c for c in model.constraints if c.name != "volume"]
+        if ld.pressure != 0.0:
+            model.terms.append(PressureTerm(ld.pressure))
+    if ld.pole_height is None:
+        return None
+    top = float(meridian[:, 1].max())
+    if base + ld.pole_height <= base + 4 * eps:
+        raise ConfigError(scene.source, "load.pole_height", f"{ld.pole_height:g} is within "
+                          "4 interface widths of the substrate")
+    model.constraints.append(PoleHeightConstraint(grid, 0.5 * (base + min(top, base
+                                                                          + ld.pole_height))))
+    return base + ld.pole_height

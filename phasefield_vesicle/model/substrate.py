@@ -1,0 +1,160 @@
+r"""Adhesion to a flat, impenetrable substrate (sec. 6), in any geometry.
+
+The substrate is the plane x_a = z_s normal to grid axis ``axis`` (z on the
+axisymmetric grid; x, y or z in the periodic box); zeta = x_a - z_s is the height above
+it. The membrane's distance to the substrate is read off the phase field: on the
+profile phi = tanh(d / (sqrt2 eps)) of a membrane whose interior lies above it, every
+cell of the profile knows the height of the membrane's centre,
+
+.. math::
+    h(\phi, \zeta) = \zeta - \sqrt2\,\epsilon\,\operatorname{artanh}\phi ,
+
+so a contact potential U(h) of any range ell acts on the centre, not on the diffuse
+layer (docs/theory.md, eq. A1-A6). The energy
+
+.. math::
+    E_\mathrm{adh} = \int \delta_\epsilon(\phi)\, U(h(\phi, \zeta))\, dx,\qquad
+    U(h) = -w\,P(h/\ell) + \beta\,R(h/\ell),
+
+tends to int_Gamma U(z) dA as eps -> 0 (int delta_eps dn = 1 across the profile) and
+to -w x (contact area) as ell -> 0: P = 1 for h <= 0, 0 for h >= ell (the
+attraction), R = 0 for h >= 0, 1 for h <= -ell (the substrate's repulsion beta >> w,
+which keeps the membrane and so the vesicle's interior above the plane); both are
+quintic smoothsteps, so U is C^2. w may depend on the composition,
+w(u) = w_B + (w_A - w_B) h(u) (composition.py), or be a field over the cells (a pattern
+in the substrate's plane). With q = 1 - phi^2, delta_eps = c q^2 (c = DELTA_CONSTANT /
+eps), a = sqrt2 eps and dh/dphi = -a / q, the pointwise derivatives are
+
+.. math::
+    f_\phi = c\,q\,[-4\phi\,U - a\,U'],\qquad
+    f_{\phi\phi} = c\,[(12\phi^2 - 4)\,U + 6a\phi\,U' + a^2 U''],
+
+    f_u = -c\,q^2\,w'(u)\,P,\qquad f_{uu} = -c\,q^2\,w''(u)\,P,\qquad
+    f_{\phi u} = c\,q\,w'(u)\,[4\phi P + a P'/\ell]
+
+(U' = dU/dh); no factor 1/q is left, so the gradient is bounded on the whole grid.
+Where |phi| >= 1 (round-off outside the profile) h is frozen at artanh(1 - 1e-15)
+and the U' terms are dropped.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import sparse
+
+from ..units import DELTA_CONSTANT, SQRT2
+from .base import Stabilization, Workspace
+from .composition import interpolate
+
+#: largest |phi| at which the centre height is evaluated (artanh stays finite)
+PHI_CLIP = 1.0 - 1e-15
+
+
+def smoothstep5(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """S(x) = 10 x^3 - 15 x^4 + 6 x^5 on [0, 1], 0 below, 1 above; S', S''."""
+    t = np.clip(x, 0.0, 1.0)
+    inside = (x > 0.0) & (x < 1.0)
+    t2 = t * t
+    s = t2 * t * (10.0 + t * (6.0 * t - 15.0))
+    s1 = np.where(inside, 30.0 * t2 * (1.0 - t) ** 2, 0.0)
+    s2 = np.where(inside, 60.0 * t * (1.0 - t) * (1.0 - 2.0 * t), 0.0)
+    return s, s1, s2
+
+
+def attraction(t: np.ndarray):
+    """P(t) = 1 - S(t) and its t-derivatives: 1 up to t = 0, 0 from t = 1."""
+    s, s1, s2 = smoothstep5(t)
+    return 1.0 - s, -s1, -s2
+
+
+def repulsion(t: np.ndarray):
+    """R(t) = S(-t) and its t-derivatives: 0 from t = 0, 1 below t = -1."""
+    s, s1, s2 = smoothstep5(-t)
+    return s, -s1, s2
+
+
+class SubstrateTerm:
+    """E_adh of a substrate at height ``height`` normal to grid axis ``axis``.
+
+    ``adhesion``: w, a number, a per-cell array (a pattern) or a pair (w_A, w_B) of a
+    two-phase scene; ``contact_range`` ell and ``repulsion`` beta as in the module text.
+    """
+
+    name = "adhesion"
+
+    def __init__(self, grid, eps: float, axis: int, height: float,
+                 adhesion, contact_range: float, repulsion: float):
+        self.eps, self.ell, self.beta = eps, contact_range, repulsion
+        self.axis, self.height = axis, height
+        coord = np.asarray(grid.pde_grid.axes_coords[axis], dtype=float)
+        shape = [1] * len(grid.shape)
+        shape[axis] = -1
+        self.zeta = np.broadcast_to(coord.reshape(shape) - height, grid.shape).ravel()
+        self.phases = isinstance(adhesion, tuple)
+        self.w = adhesion if self.phases else np.broadcast_to(
+            np.asarray(adhesion, dtype=float), grid.shape).ravel()
+        self._cw = grid.cell_volumes.ravel()
+
+    def _strength(self, state: np.ndarray):
+        """w, dw/du, d2w/du2 on every cell."""
+        if not self.phases:
+            return self.w, 0.0, 0.0
+        return interpolate(self.w, state[1].ravel())
+
+    def _pointwise(self, state: np.ndarray):
+        """Everything energy, gradient and Hessian need, cell by cell."""
+        phi = state[0].ravel()
+        a, ell = SQRT2 * self.eps, self.ell
+        inside = np.abs(phi) < 1.0
+        h = self.zeta - a * np.arctanh(np.clip(phi, -PHI_CLIP, PHI_CLIP))
+        p, p1, p2 = attraction(h / ell)
+        r, r1, r2 = repulsion(h / ell)
+        w, w1, w2 = self._strength(state)
+        u = -w * p + self.beta * r
+        u1 = np.where(inside, (-w * p1 + self.beta * r1) / ell, 0.0)
+        u2 = np.where(inside, (-w * p2 + self.beta * r2) / ell**2, 0.0)
+        return {"phi": phi, "q": 1.0 - phi * phi, "c": DELTA_CONSTANT / self.eps, "a": a,
+                "U": (u, u1, u2), "P": (p, np.where(inside, p1 / ell, 0.0)),
+                "w": (w, w1, w2)}
+
+    def contact_area(self, state: np.ndarray) -> float:
+        """int delta_eps(phi) P(h / ell) dx: the area within the attraction's range (its
+        sharp limit is the contact area; -E_adh / w for a uniform w and no overlap)."""
+        v = self._pointwise(state)
+        return float(np.dot(self._cw, v["c"] * v["q"] ** 2 * v["P"][0]))
+
+    def contribute(self, ws: Workspace, grad: np.ndarray) -> float:
+        v = self._pointwise(ws.state)
+        phi, q, c, a = v["phi"], v["q"], v["c"], v["a"]
+        u, u1, _ = v["U"]
+        grad[0] += (c * q * (-4.0 * phi * u - a * u1)).reshape(grad[0].shape)
+        if self.phases:
+            w1 = v["w"][1]
+            grad[1] += (-c * q * q * w1 * v["P"][0]).reshape(grad[1].shape)
+        return float(np.dot(self._cw, c * q * q * u))
+
+    def hessian(self, ws: Workspace) -> dict:
+        v = self._pointwise(ws.state)
+        phi, q, c, a = v["phi"], v["q"], v["c"], v["a"]
+        u, u1, u2 = v["U"]
+        blocks = {(0, 0): sparse.diags(c * ((12 * phi**2 - 4) * u + 6 * a * phi * u1
+                                            + a * a * u2))}
+        if self.phases:
+            (p, p1), (_, w1, w2) = v["P"], v["w"]
+            cross = sparse.diags(c * q * w1 * (4 * phi * p + a * p1))
+            blocks[(0, 1)] = blocks[(1, 0)] = cross
+            blocks[(1, 1)] = sparse.diags(-c * q * q * w2 * p)
+        return blocks
+
+    def stiffness(self) -> float:
+        """A bound of |f_phiphi| (the stabilized step adds it to a0 of phi)."""
+        w = np.max(np.abs(self.w))
+        u0 = w + self.beta
+        u1 = 1.875 * u0 / self.ell  # max |S'| = 15/8
+        u2 = 5.78 * u0 / self.ell**2  # max |S''| = 10 / sqrt(3)
+        a = SQRT2 * self.eps
+        return DELTA_CONSTANT / self.eps * (8 * u0 + 6 * a * u1 + a * a * u2)
+
+    def stabilize(self, stab: Stabilization) -> Stabilization:
+        """phi's stabilization with this term's stiffness added to a0."""
+        return Stabilization(stab.a2, stab.a1, stab.a0 + self.stiffness())
