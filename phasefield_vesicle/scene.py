@@ -279,10 +279,29 @@ def apply_substrate_and_loads(scene: Scene, grid: GridBackend, model: Model,
             model.terms.append(PressureTerm(ld.pressure))
     if ld.pole_height is None:
         return None
+    target = base + ld.pole_height
     top = float(meridian[:, 1].max())
-    if base + ld.pole_height <= base + 4 * eps:
-        raise ConfigError(scene.source, "load.pole_height", f"{ld.pole_height:g} is within "
-                          "4 interface widths of the substrate")
-    model.constraints.append(PoleHeightConstraint(grid, 0.5 * (base + min(top, base
-                                                                          + ld.pole_height))))
-    return base + ld.pole_height
+    if abs(top - target) > eps:
+        raise ConfigError(scene.source, "load.pole_height",
+                          f"{ld.pole_height:g} is not within one interface width of the "
+                          f"initial shape's pole ({top - base:.4g} above the plane): the "
+                          f"first step would have to move it; start from a shape of that "
+                          f"height ({_spheroid_hint(target - float(meridian[:, 1].min()))})")
+    model.constraints.append(PoleHeightConstraint(grid, 0.5 * (base + top)))
+    return target
+
+
+def _spheroid_hint(height: float) -> str:
+    """The membrane keys of the area-4 pi spheroid of a given height (polar diameter)."""
+    from scipy.optimize import brentq
+
+    from .shapes import spheroid_meridian
+
+    def mismatch(q):
+        return float(np.ptp(spheroid_meridian(q, 401)[:, 1])) - height
+
+    if not mismatch(0.05) < 0 < mismatch(20.0):
+        return "no spheroid of area 4 pi has it"
+    q = brentq(mismatch, 0.05, 20.0, xtol=1e-6)
+    kind = "oblate" if q < 1 else "prolate"
+    return f"membrane.initial = '{kind}', aspect_ratio = {q:.5f}"
