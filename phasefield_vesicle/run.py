@@ -246,7 +246,22 @@ def make_summary(setup: Setup, last: dict, reason: str, wall: float, drift: floa
         **extra,
     }
     summary.update(sharp_summary(setup, last["state"]))
+    summary.update(substrate_summary(setup, last))
     return summary
+
+
+def substrate_summary(setup: Setup, last: dict) -> dict:
+    """Contact area and radius of an adhering vesicle (the area within the potential's
+    range, model/substrate.py), and the pole force Fbar = F / (2 pi), F = -mu (eq. 51)."""
+    out = {}
+    for term in setup.model.terms:
+        if term.name == "adhesion":
+            area = term.contact_area(last["state"])
+            out.update(contact_area=area, contact_radius=float(np.sqrt(area / np.pi)))
+    mu = last["row"].get("multiplier_pole_height")
+    if mu is not None:
+        out["pole_force"] = -float(mu) / (2 * np.pi)
+    return out
 
 
 def sharp_summary(setup: Setup, state: np.ndarray) -> dict:
