@@ -414,13 +414,14 @@ class SubstrateSection:
     )
     range: float | None = key(
         None, doc="ell, range of the contact potential of the membrane's centre height: "
-        "full attraction at the plane, none beyond ell; default: grid.interface_width / 4",
+        "full attraction at the plane, none beyond ell; default: grid.interface_width",
         unit="R0", low=0.0, high=1.0, low_open=True,
     )
-    repulsion: float = key(
-        100.0, doc="beta, energy per area of a membrane centre below the plane (more than "
-        "ell below it): the substrate's impenetrability, well above w", unit="k/R0^2",
-        low=0.0, high=1e5, low_open=True,
+    repulsion: float | None = key(
+        None, doc="beta, energy per area of a membrane centre below the plane (more than "
+        "ell below it): the substrate's impenetrability; default 25 x the largest w (the "
+        "ratio the contact potential's barrier is tuned at), 100 if w = 0",
+        unit="k/R0^2", low=0.0, high=1e5, low_open=True,
     )
 
 

@@ -197,10 +197,11 @@ def explicit_dt_estimate(grid: GridBackend, k: float, eps: float) -> float:
 
 
 AXES = "xyz"
-#: default range of the contact potential, ell = RANGE_FACTOR eps: the equilibrium energy
-#: errs by O(ell^(1/2)) (docs/theory.md, eq. A7), so ell is kept below eps, which bounds
-#: how well the profile locates the membrane's centre
-RANGE_FACTOR = 0.25
+#: default range of the contact potential, ell = RANGE_FACTOR eps, and the repulsion's
+#: default ratio to w, at which the barrier B_STAR cancels the boundary layer's
+#: O(ell^(1/2)) energy (model/substrate.py; docs/theory.md, eq. A8)
+RANGE_FACTOR = 1.0
+REPULSION_RATIO = 25.0
 
 
 def substrate_axis(scene: Scene) -> int:
@@ -264,8 +265,9 @@ def apply_substrate_and_loads(scene: Scene, grid: GridBackend, model: Model,
                               f"{height:g} lies within 4 interface widths of the box's end "
                               f"at {bottom:.4g}; allowed: >= {bottom + 4 * eps:.4g} (or "
                               "enlarge grid.box)")
-        term = SubstrateTerm(grid, eps, axis, height, adhesion_strength(scene, grid, axis),
-                             s.range or RANGE_FACTOR * eps, s.repulsion)
+        w = adhesion_strength(scene, grid, axis)
+        beta = s.repulsion or (REPULSION_RATIO * float(np.max(w)) or 100.0)
+        term = SubstrateTerm(grid, eps, axis, height, w, s.range or RANGE_FACTOR * eps, beta)
         model.terms.append(term)
         model.stabilization[0] = term.stabilize(model.stabilization[0])
         centre = f"centre_{'z' if grid.geometry == 'axisymmetric' else s.normal}"

@@ -48,6 +48,10 @@ from .composition import interpolate
 
 #: largest |phi| at which the centre height is evaluated (artanh stays finite)
 PHI_CLIP = 1.0 - 1e-15
+#: height of the barrier on the attraction's ramp that cancels the O(ell^(1/2)) energy
+#: of the contact line's boundary layer (docs/theory.md, eq. A8;
+#: benchmarks/adhesion_inner.py computes it)
+B_STAR = 2.4323
 
 
 def smoothstep5(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -65,6 +69,23 @@ def attraction(t: np.ndarray):
     """P(t) = 1 - S(t) and its t-derivatives: 1 up to t = 0, 0 from t = 1."""
     s, s1, s2 = smoothstep5(t)
     return 1.0 - s, -s1, -s2
+
+
+def barrier(t: np.ndarray):
+    """B(t) = 64 t^3 (1 - t)^3 on the attraction's ramp 0 < t < 1 (peak 1) and t-derivatives."""
+    s = np.clip(t, 0.0, 1.0)
+    inside = (t > 0.0) & (t < 1.0)
+    m = 1.0 - s
+    b = 64.0 * (s * m) ** 3
+    b1 = np.where(inside, 192.0 * (s * m) ** 2 * (1.0 - 2.0 * s), 0.0)
+    b2 = np.where(inside, 384.0 * s * m * (1.0 - 5.0 * s * m), 0.0)
+    return b, b1, b2
+
+
+def contact_shape(t: np.ndarray):
+    """u(t) = -P(t) + B_STAR B(t), the potential per w, and its t-derivatives."""
+    p, b = attraction(t), barrier(t)
+    return tuple(B_STAR * bi - pi for pi, bi in zip(p, b, strict=True))
 
 
 def repulsion(t: np.ndarray):
@@ -107,21 +128,21 @@ class SubstrateTerm:
         a, ell = SQRT2 * self.eps, self.ell
         inside = np.abs(phi) < 1.0
         h = self.zeta - a * np.arctanh(np.clip(phi, -PHI_CLIP, PHI_CLIP))
-        p, p1, p2 = attraction(h / ell)
+        g, g1, g2 = contact_shape(h / ell)
         r, r1, r2 = repulsion(h / ell)
         w, w1, w2 = self._strength(state)
-        u = -w * p + self.beta * r
-        u1 = np.where(inside, (-w * p1 + self.beta * r1) / ell, 0.0)
-        u2 = np.where(inside, (-w * p2 + self.beta * r2) / ell**2, 0.0)
+        u = w * g + self.beta * r
+        u1 = np.where(inside, (w * g1 + self.beta * r1) / ell, 0.0)
+        u2 = np.where(inside, (w * g2 + self.beta * r2) / ell**2, 0.0)
         return {"phi": phi, "q": 1.0 - phi * phi, "c": DELTA_CONSTANT / self.eps, "a": a,
-                "U": (u, u1, u2), "P": (p, np.where(inside, p1 / ell, 0.0)),
-                "w": (w, w1, w2)}
+                "U": (u, u1, u2), "g": (g, np.where(inside, g1 / ell, 0.0)),
+                "P": attraction(h / ell)[0], "w": (w, w1, w2)}
 
     def contact_area(self, state: np.ndarray) -> float:
         """int delta_eps(phi) P(h / ell) dx: the area within the attraction's range (its
         sharp limit is the contact area; -E_adh / w for a uniform w and no overlap)."""
         v = self._pointwise(state)
-        return float(np.dot(self._cw, v["c"] * v["q"] ** 2 * v["P"][0]))
+        return float(np.dot(self._cw, v["c"] * v["q"] ** 2 * v["P"]))
 
     def contribute(self, ws: Workspace, grad: np.ndarray) -> float:
         v = self._pointwise(ws.state)
@@ -130,7 +151,7 @@ class SubstrateTerm:
         grad[0] += (c * q * (-4.0 * phi * u - a * u1)).reshape(grad[0].shape)
         if self.phases:
             w1 = v["w"][1]
-            grad[1] += (-c * q * q * w1 * v["P"][0]).reshape(grad[1].shape)
+            grad[1] += (c * q * q * w1 * v["g"][0]).reshape(grad[1].shape)
         return float(np.dot(self._cw, c * q * q * u))
 
     def hessian(self, ws: Workspace) -> dict:
@@ -140,20 +161,21 @@ class SubstrateTerm:
         blocks = {(0, 0): sparse.diags(c * ((12 * phi**2 - 4) * u + 6 * a * phi * u1
                                             + a * a * u2))}
         if self.phases:
-            (p, p1), (_, w1, w2) = v["P"], v["w"]
-            cross = sparse.diags(c * q * w1 * (4 * phi * p + a * p1))
+            (g, g1), (_, w1, w2) = v["g"], v["w"]
+            cross = sparse.diags(-c * q * w1 * (4 * phi * g + a * g1))
             blocks[(0, 1)] = blocks[(1, 0)] = cross
-            blocks[(1, 1)] = sparse.diags(-c * q * q * w2 * p)
+            blocks[(1, 1)] = sparse.diags(c * q * q * w2 * g)
         return blocks
 
     def stiffness(self) -> float:
         """A bound of |f_phiphi| (the stabilized step adds it to a0 of phi)."""
-        w = np.max(np.abs(self.w))
-        u0 = w + self.beta
-        u1 = 1.875 * u0 / self.ell  # max |S'| = 15/8
-        u2 = 5.78 * u0 / self.ell**2  # max |S''| = 10 / sqrt(3)
+        t = np.linspace(-1.5, 2.5, 4001)  # every point where U varies
+        w = float(np.max(np.abs(self.w)))
+        parts = [np.max(np.abs(w * g + self.beta * r))
+                 for g, r in zip(contact_shape(t), repulsion(t), strict=True)]
         a = SQRT2 * self.eps
-        return DELTA_CONSTANT / self.eps * (8 * u0 + 6 * a * u1 + a * a * u2)
+        return DELTA_CONSTANT / self.eps * (8 * parts[0] + 6 * a * parts[1] / self.ell
+                                            + a * a * parts[2] / self.ell**2)
 
     def stabilize(self, stab: Stabilization) -> Stabilization:
         """phi's stabilization with this term's stiffness added to a0."""
