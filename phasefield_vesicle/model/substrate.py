@@ -39,6 +39,7 @@ and the U' terms are dropped.
 
 from __future__ import annotations
 
+import numba as nb
 import numpy as np
 from scipy import sparse
 
@@ -145,14 +146,14 @@ class SubstrateTerm:
         return float(np.dot(self._cw, v["c"] * v["q"] ** 2 * v["P"]))
 
     def contribute(self, ws: Workspace, grad: np.ndarray) -> float:
-        v = self._pointwise(ws.state)
-        phi, q, c, a = v["phi"], v["q"], v["c"], v["a"]
-        u, u1, _ = v["U"]
-        grad[0] += (c * q * (-4.0 * phi * u - a * u1)).reshape(grad[0].shape)
+        phi = ws.state[0].reshape(-1)
         if self.phases:
-            w1 = v["w"][1]
-            grad[1] += (c * q * q * w1 * v["g"][0]).reshape(grad[1].shape)
-        return float(np.dot(self._cw, c * q * q * u))
+            u, pair = ws.state[1].reshape(-1), np.asarray(self.w, dtype=float)
+            w, g1 = np.empty(0), grad[1].reshape(-1)
+        else:
+            u, pair, w, g1 = phi, np.zeros(2), np.ascontiguousarray(self.w), np.empty(0)
+        return _energy_gradient(phi, u, self.zeta, w, pair, self._cw, self.eps, self.ell,
+                                self.beta, grad[0].reshape(-1), g1)
 
     def hessian(self, ws: Workspace) -> dict:
         v = self._pointwise(ws.state)
@@ -180,3 +181,55 @@ class SubstrateTerm:
     def stabilize(self, stab: Stabilization) -> Stabilization:
         """phi's stabilization with this term's stiffness added to a0."""
         return Stabilization(stab.a2, stab.a1, stab.a0 + self.stiffness())
+
+
+@nb.njit(cache=True, inline="always")
+def _step(x: float) -> tuple[float, float]:
+    """smoothstep5 and its derivative at one point."""
+    if x <= 0.0:
+        return 0.0, 0.0
+    if x >= 1.0:
+        return 1.0, 0.0
+    return x * x * x * (10.0 + x * (6.0 * x - 15.0)), 30.0 * x * x * (1.0 - x) ** 2
+
+
+@nb.njit(cache=True, parallel=True)
+def _energy_gradient(phi, u, zeta, w, pair, cw, eps, ell, beta, g0, g1):  # pragma: no cover
+    """E_adh, and f_phi (f_u with a pair (w_A, w_B)) added to g0 (g1): the numpy
+    expressions of _pointwise in one pass (the 3D box: 200 ms -> ~1 ms)."""
+    c = DELTA_CONSTANT / eps
+    a = SQRT2 * eps
+    phases = w.size == 0
+    energy = 0.0
+    for i in nb.prange(phi.size):
+        p = phi[i]
+        q = 1.0 - p * p
+        if q == 0.0:
+            continue
+        h = zeta[i] - a * np.arctanh(min(max(p, -PHI_CLIP), PHI_CLIP))
+        t = h / ell
+        if t >= 1.0:
+            continue
+        s, s1 = _step(t)
+        m = min(max(t, 0.0), 1.0)
+        inside = 0.0 < t < 1.0
+        bump = 64.0 * (m * (1.0 - m)) ** 3
+        bump1 = 192.0 * (m * (1.0 - m)) ** 2 * (1.0 - 2.0 * m) if inside else 0.0
+        shape = B_STAR * bump - (1.0 - s)
+        shape1 = B_STAR * bump1 + s1
+        r, r1 = _step(-t)
+        r1 = -r1
+        if phases:
+            hu = u[i]
+            hh = (2.0 + hu * (3.0 - hu * hu)) / 4.0
+            wi = pair[1] + (pair[0] - pair[1]) * hh
+            w1 = (pair[0] - pair[1]) * 0.75 * (1.0 - hu * hu)
+        else:
+            wi, w1 = w[i], 0.0
+        pot = wi * shape + beta * r
+        pot1 = (wi * shape1 + beta * r1) / ell if abs(p) < 1.0 else 0.0
+        energy += cw[i] * c * q * q * pot
+        g0[i] += c * q * (-4.0 * p * pot - a * pot1)
+        if phases:
+            g1[i] += c * q * q * w1 * shape
+    return energy
