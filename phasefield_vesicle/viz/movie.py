@@ -36,6 +36,7 @@ from matplotlib.colors import LightSource, Normalize
 
 from ..errors import ResultError, UsageError
 from ..io.results import Result, load_result
+from .substrate import draw_plane_2d, draw_plane_3d, substrate_plane
 
 FORMATS = (".mp4", ".gif")
 COMPOSITION_CMAP = "coolwarm"  # u = -1 blue (phase B) .. u = +1 red (phase A)
@@ -212,6 +213,7 @@ class MovieFigure:
         cb.set_label(self.label, fontsize=8)
         cb.ax.tick_params(labelsize=7)
         self.suptitle = self.fig.suptitle("", fontsize=10)
+        self.plane = substrate_plane(result)
         self._limits()
         self._energy_panel()
 
@@ -274,6 +276,8 @@ class MovieFigure:
             lc.set_array(mid)
             ax.add_collection(lc)
         ax.axvline(0.0, color="0.6", lw=0.6, ls=":")
+        if self.plane is not None:
+            draw_plane_2d(ax, self.plane[1], -self.extent[1])
         ax.set_xlim(-self.extent[0], self.extent[0])
         ax.set_ylim(-self.extent[1], self.extent[1])
         ax.set_aspect("equal")
@@ -296,6 +300,8 @@ class MovieFigure:
             colours = self.cmap(self.norm(np.repeat(vals[:, None], len(theta), axis=1)))
             ax.plot_surface(x, y, zz, facecolors=colours, shade=True, lightsource=light,
                             linewidth=0, antialiased=False, rstride=1, cstride=1)
+        if self.plane is not None:
+            draw_plane_3d(ax, *self.plane, self.extent[0])
         self._box3d(ax, self.extent[0], self.extent[1])
         ax.set_title("surface", fontsize=9)
 
@@ -307,6 +313,8 @@ class MovieFigure:
         if frame.verts is not None and len(frame.faces):
             draw_mesh(ax, frame.verts, frame.faces, frame.vertex_values, self.cmap, self.norm)
         e = self.extent
+        if self.plane is not None:
+            draw_plane_3d(ax, *self.plane, float(max(e[0], e[1])))
         self._box3d(ax, float(max(e[0], e[1])), float(e[2]))
         ax.set_title("phi = 0 surface", fontsize=9)
 

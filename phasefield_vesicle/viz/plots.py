@@ -11,6 +11,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from ..io.results import Result, load_result
+from .substrate import draw_plane_2d, draw_plane_3d, substrate_plane
 
 
 def meridian_axes(ax, result: Result, state: np.ndarray, title: str = "") -> None:
@@ -22,6 +23,10 @@ def meridian_axes(ax, result: Result, state: np.ndarray, title: str = "") -> Non
     ax.imshow(full.T, origin="lower", extent=(rr[0], rr[-1], z[0], z[-1]), cmap="RdBu_r",
               vmin=-1, vmax=1, alpha=0.55, interpolation="bilinear")
     ax.contour(rr, z, full.T, levels=[0.0], colors="k", linewidths=1.6)
+    plane = substrate_plane(result)
+    if plane is not None:
+        draw_plane_2d(ax, plane[1], float(z[0]))
+        ax.set_ylim(z[0], z[-1])
     ax.set_aspect("equal")
     ax.set_xlabel("r / R0")
     ax.set_ylabel("z / R0")
@@ -61,6 +66,9 @@ def surface_axes(ax, result: Result, state: np.ndarray, title: str = "") -> None
     else:
         draw_mesh(ax, verts, faces)
     lim = np.abs(verts).max()
+    plane = substrate_plane(result)
+    if plane is not None:
+        draw_plane_3d(ax, *plane, lim)
     for setter in (ax.set_xlim, ax.set_ylim, ax.set_zlim):
         setter(-lim, lim)
     ax.set_box_aspect((1, 1, 1))
