@@ -32,7 +32,7 @@ BOX = (1.8, 2.8)
 
 def sharp_point(sigmabar: float, contact_area: float | None = None):
     """The sharp solution of zero pole force (or of the given contact area)."""
-    areas = np.linspace(0.05, 0.45, 17)
+    areas = np.linspace(0.1, 0.42, 17)
     path = []
     try:
         path = adhesion_path(areas, sigmabar)
