@@ -8,7 +8,9 @@ of a given contact area and the multiplier's force is compared with the sharp Fb
 Writes benchmarks/results/adhesion_convergence.csv (or _load.csv).
 
     PYTHONPATH=. python benchmarks/adhesion_convergence.py --w 2 4 8 --eps 0.08 0.06 0.045
-    PYTHONPATH=. python benchmarks/adhesion_convergence.py --load 0.25 --w 4 --eps 0.08 0.06
+    PYTHONPATH=. python benchmarks/adhesion_convergence.py --load 0.3 --w 4 --eps 0.08 0.06 0.045
+    PYTHONPATH=. python benchmarks/adhesion_convergence.py --load 0.06 0.09 0.117 0.15 0.2 \
+        --eps 0.08 0.06 --out adhesion_detachment.csv
 """
 
 from __future__ import annotations
@@ -81,13 +83,15 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--w", type=float, nargs="+", default=[4.0])
     ap.add_argument("--eps", type=float, nargs="+", default=[0.08, 0.06])
-    ap.add_argument("--load", type=float, default=None,
-                    help="contact area alpha_c of the sharp shape whose height is held")
+    ap.add_argument("--load", type=float, nargs="+", default=None,
+                    help="contact areas alpha_c of the sharp shapes whose heights are held")
+    ap.add_argument("--out", default=None, help="CSV name in benchmarks/results")
     args = ap.parse_args()
     rows = []
-    for w in args.w:
-        ref = sharp_point(w, args.load)
-        height = ref.params["height"] if args.load is not None else None
+    cases = [(w, a) for w in args.w for a in (args.load or [None])]
+    for w, area in cases:
+        ref = sharp_point(w, area)
+        height = ref.params["height"] if area is not None else None
         print(f"sharp w = {w:g}: E = {ref.energy:.5f} (bending + adhesion "
               f"{ref.parts['bending'] + ref.parts['adhesion']:.5f}), lambda = "
               f"{ref.tension:.5f}, v = {ref.reduced_volume:.5f}, x_p = "
@@ -98,7 +102,8 @@ def main() -> None:
             s = phase_field(w, eps, height)
             e = s["energy_parts"]
             row = {
-                "w": w, "eps": eps, "steps": s["steps"], "converged": s["converged"],
+                "w": w, "contact_area_sharp": ref.params["contact_area"], "eps": eps,
+                "steps": s["steps"], "converged": s["converged"],
                 "energy": e["bending"] + e["adhesion"],
                 "energy_sharp": ref.parts["bending"] + ref.parts["adhesion"],
                 "tension": s["tension"], "tension_sharp": ref.tension,
@@ -112,7 +117,7 @@ def main() -> None:
             print({k: (round(v, 5) if isinstance(v, float) else v) for k, v in row.items()},
                   flush=True)
     RESULTS.mkdir(exist_ok=True)
-    name = "adhesion_convergence" + ("_load" if args.load is not None else "") + ".csv"
+    name = args.out or ("adhesion_convergence" + ("_load" if args.load else "") + ".csv")
     with open(RESULTS / name, "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))
         writer.writeheader()
