@@ -10,7 +10,7 @@ Writes benchmarks/results/adhesion_convergence.csv (or _load.csv).
     PYTHONPATH=. python benchmarks/adhesion_convergence.py --w 2 4 8 --eps 0.08 0.06 0.045
     PYTHONPATH=. python benchmarks/adhesion_convergence.py --load 0.3 --w 4 --eps 0.08 0.06 0.045
     PYTHONPATH=. python benchmarks/adhesion_convergence.py --load 0.06 0.09 0.117 0.15 0.2 \
-        --eps 0.08 0.06 --out adhesion_detachment.csv
+        --eps 0.08 0.06 --box 1.8 3.4 --out adhesion_detachment.csv
 """
 
 from __future__ import annotations
@@ -29,7 +29,6 @@ from phasefield_vesicle.run import run
 from phasefield_vesicle.sharp.adhesion import adhesion_path, adhesion_solution, solve_chain_adhesion
 
 RESULTS = Path(__file__).parent / "results"
-BOX = (1.8, 2.8)
 
 
 def sharp_point(sigmabar: float, contact_area: float | None = None):
@@ -57,20 +56,20 @@ def sharp_point(sigmabar: float, contact_area: float | None = None):
 
 
 def phase_field(w: float, eps: float, pole_height: float | None = None,
-                out: Path | None = None) -> dict:
-    cells = [math.ceil(b / (eps / 2)) for b in BOX]
+                box: tuple[float, float] = (1.8, 2.8), out: Path | None = None) -> dict:
+    cells = [math.ceil(b / (eps / 2)) for b in box]
     membrane = {"initial": "sphere"}
     load = {"pressure": 0.0}
     if pole_height is not None:
-        from phasefield_vesicle.scene import _spheroid_hint
+        from phasefield_vesicle.scene import spheroid_of_height
 
-        q = float(_spheroid_hint(pole_height).rsplit("=", 1)[1])
+        q = float(spheroid_of_height(pole_height).rsplit("=", 1)[1])
         membrane = {"initial": "oblate" if q < 1 else "prolate", "aspect_ratio": q}
         load["pole_height"] = pole_height
     scene = scene_from_dict({
         "scene": {"name": f"adhesion-w{w:g}-eps{eps:g}"},
         "membrane": membrane,
-        "grid": {"cells": cells, "interface_width": eps, "box": list(BOX)},
+        "grid": {"cells": cells, "interface_width": eps, "box": list(box)},
         "substrate": {"adhesion": w},
         "load": load,
         "dynamics": {"max_steps": 2000},
@@ -86,6 +85,7 @@ def main() -> None:
     ap.add_argument("--load", type=float, nargs="+", default=None,
                     help="contact areas alpha_c of the sharp shapes whose heights are held")
     ap.add_argument("--out", default=None, help="CSV name in benchmarks/results")
+    ap.add_argument("--box", type=float, nargs=2, default=[1.8, 2.8])
     args = ap.parse_args()
     rows = []
     cases = [(w, a) for w in args.w for a in (args.load or [None])]
@@ -99,7 +99,7 @@ def main() -> None:
               f"Fbar = {ref.params['pole_force']:.5f}", flush=True)
         for eps in args.eps:
             t0 = time.perf_counter()
-            s = phase_field(w, eps, height)
+            s = phase_field(w, eps, height, tuple(args.box))
             e = s["energy_parts"]
             row = {
                 "w": w, "contact_area_sharp": ref.params["contact_area"], "eps": eps,

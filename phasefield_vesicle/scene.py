@@ -288,13 +288,14 @@ def apply_substrate_and_loads(scene: Scene, grid: GridBackend, model: Model,
                           f"{ld.pole_height:g} is not within one interface width of the "
                           f"initial shape's pole ({top - base:.4g} above the plane): the "
                           f"first step would have to move it; start from a shape of that "
-                          f"height ({_spheroid_hint(target - float(meridian[:, 1].min()))})")
+                          f"height ({spheroid_of_height(target - float(meridian[:, 1].min()))})")
     model.constraints.append(PoleHeightConstraint(grid, 0.5 * (base + top)))
     return target
 
 
-def _spheroid_hint(height: float) -> str:
-    """The membrane keys of the area-4 pi spheroid of a given height (polar diameter)."""
+def spheroid_of_height(height: float) -> str:
+    """The membrane keys (in words) of the area-4 pi spheroid of a given height (polar
+    diameter), for a scene whose pole load holds that height."""
     from scipy.optimize import brentq
 
     from .shapes import spheroid_meridian

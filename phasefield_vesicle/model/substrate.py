@@ -10,27 +10,29 @@ cell of the profile knows the height of the membrane's centre,
     h(\phi, \zeta) = \zeta - \sqrt2\,\epsilon\,\operatorname{artanh}\phi ,
 
 so a contact potential U(h) of any range ell acts on the centre, not on the diffuse
-layer (docs/theory.md, eq. A1-A6). The energy
+layer (docs/theory.md, eq. A1-A10). The energy (A2-A3)
 
 .. math::
     E_\mathrm{adh} = \int \delta_\epsilon(\phi)\, U(h(\phi, \zeta))\, dx,\qquad
-    U(h) = -w\,P(h/\ell) + \beta\,R(h/\ell),
+    U(h) = w\,g(h/\ell) + \beta\,R(h/\ell),\qquad g = -P + b^* B,
 
 tends to int_Gamma U(z) dA as eps -> 0 (int delta_eps dn = 1 across the profile) and
 to -w x (contact area) as ell -> 0: P = 1 for h <= 0, 0 for h >= ell (the
-attraction), R = 0 for h >= 0, 1 for h <= -ell (the substrate's repulsion beta >> w,
-which keeps the membrane and so the vesicle's interior above the plane); both are
-quintic smoothsteps, so U is C^2. w may depend on the composition,
-w(u) = w_B + (w_A - w_B) h(u) (composition.py), or be a field over the cells (a pattern
-in the substrate's plane). With q = 1 - phi^2, delta_eps = c q^2 (c = DELTA_CONSTANT /
-eps), a = sqrt2 eps and dh/dphi = -a / q, the pointwise derivatives are
+attraction), B a barrier on the same ramp whose height b* cancels the contact line's
+O(ell^(1/2)) boundary-layer energy (A6-A8), R = 0 for h >= 0, 1 for h <= -ell (the
+substrate's repulsion beta >> w, which keeps the membrane and so the vesicle's
+interior above the plane); all are polynomial smoothsteps, so U is C^2. w may depend
+on the composition, w(u) = w_B + (w_A - w_B) h(u) (composition.py), or be a field over
+the cells (a pattern in the substrate's plane). With q = 1 - phi^2, delta_eps = c q^2
+(c = DELTA_CONSTANT / eps), a = sqrt2 eps and dh/dphi = -a / q, the pointwise
+derivatives are
 
 .. math::
     f_\phi = c\,q\,[-4\phi\,U - a\,U'],\qquad
     f_{\phi\phi} = c\,[(12\phi^2 - 4)\,U + 6a\phi\,U' + a^2 U''],
 
-    f_u = -c\,q^2\,w'(u)\,P,\qquad f_{uu} = -c\,q^2\,w''(u)\,P,\qquad
-    f_{\phi u} = c\,q\,w'(u)\,[4\phi P + a P'/\ell]
+    f_u = c\,q^2\,w'(u)\,g,\qquad f_{uu} = c\,q^2\,w''(u)\,g,\qquad
+    f_{\phi u} = -c\,q\,w'(u)\,[4\phi g + a g'/\ell]
 
 (U' = dU/dh); no factor 1/q is left, so the gradient is bounded on the whole grid.
 Where |phi| >= 1 (round-off outside the profile) h is frozen at artanh(1 - 1e-15)
