@@ -195,7 +195,6 @@ def explicit_dt_estimate(grid: GridBackend, k: float, eps: float) -> float:
     return 2.0 / rho
 
 
-
 AXES = "xyz"
 #: default range of the contact potential, ell = RANGE_FACTOR eps, and the repulsion's
 #: default ratio to w, at which the barrier B_STAR cancels the boundary layer's
@@ -219,7 +218,7 @@ def substrate_height(scene: Scene, meridian: np.ndarray) -> tuple[float, float]:
     return (lowest if height is None else height), lowest
 
 
-def adhesion_strength(scene: Scene, grid: GridBackend, axis: int):
+def adhesion_strength(scene: Scene, grid: GridBackend):
     """w: the number, the pair [w_A, w_B], or the profile evaluated on every cell."""
     s = scene.substrate
     if s.adhesion_phases is not None:
@@ -265,7 +264,7 @@ def apply_substrate_and_loads(scene: Scene, grid: GridBackend, model: Model,
                               f"{height:g} lies within 4 interface widths of the box's end "
                               f"at {bottom:.4g}; allowed: >= {bottom + 4 * eps:.4g} (or "
                               "enlarge grid.box)")
-        w = adhesion_strength(scene, grid, axis)
+        w = adhesion_strength(scene, grid)
         beta = s.repulsion or (REPULSION_RATIO * float(np.max(w)) or 100.0)
         term = SubstrateTerm(grid, eps, axis, height, w, s.range or RANGE_FACTOR * eps, beta)
         model.terms.append(term)
