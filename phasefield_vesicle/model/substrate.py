@@ -142,8 +142,8 @@ class SubstrateTerm:
                 "P": attraction(h / ell)[0], "w": (w, w1, w2)}
 
     def contact_area(self, state: np.ndarray) -> float:
-        """int delta_eps(phi) P(h / ell) dx: the area within the attraction's range (its
-        sharp limit is the contact area; -E_adh / w for a uniform w and no overlap)."""
+        """int delta_eps(phi) P(h / ell) dx: the membrane area within the attraction's
+        range, the contact area plus the free membrane on the ramp (O(ell^(1/2)), A7)."""
         v = self._pointwise(state)
         return float(np.dot(self._cw, v["c"] * v["q"] ** 2 * v["P"]))
 
@@ -198,7 +198,7 @@ def _step(x: float) -> tuple[float, float]:
 @nb.njit(cache=True, parallel=True)
 def _energy_gradient(phi, u, zeta, w, pair, cw, eps, ell, beta, g0, g1):  # pragma: no cover
     """E_adh, and f_phi (f_u with a pair (w_A, w_B)) added to g0 (g1): the numpy
-    expressions of _pointwise in one pass (the 3D box: 200 ms -> ~1 ms)."""
+    expressions of _pointwise in one pass over the cells."""
     c = DELTA_CONSTANT / eps
     a = SQRT2 * eps
     phases = w.size == 0
