@@ -125,13 +125,14 @@ class Recorder:
         rate = dissipation / max(abs(ev.energy), 1.0)
         rel = np.abs(ev.constraints - model.targets) / model.scales
         self.drift = max(self.drift, float(rel.max()))
+        values = {c.name: v for c, v in zip(model.constraints, ev.constraints, strict=True)}
+        mus = {c.name: v for c, v in zip(model.constraints, mu, strict=True)}
         row = {
             "step": step, "t": t, "dt": dt, "energy": ev.energy,
             **{f"energy_{k}": v for k, v in ev.parts.items()},
-            **{c.name: v for c, v in zip(model.constraints, ev.constraints, strict=True)},
-            "tension": mu[0], "pressure": -mu[1],
-            **{f"multiplier_{c.name}": v for c, v in zip(model.constraints[2:], mu[2:],
-                                                          strict=True)},
+            **values, **free_volume(self.setup, state, values),
+            "tension": mus.pop("area"), "pressure": self._pressure(mus),
+            **{f"multiplier_{k}": v for k, v in mus.items()},
             "rate": rate, "residual": residual, "neck": np.nan if neck is None else neck,
             "rejected": rejected,
         }
@@ -148,6 +149,13 @@ class Recorder:
                 self.writer.flush(force=due)
         self.progress.update(step, t, ev.energy, rate)
         return rate
+
+    def _pressure(self, mus: dict) -> float:
+        """-mu of the volume constraint (popped from ``mus``), or the fixed pressure."""
+        if "volume" in mus:
+            return -mus.pop("volume")
+        load = self.setup.scene.load
+        return load.pressure if load is not None and load.pressure is not None else 0.0
 
     def _watch_neck(self, step: int, t: float, state: np.ndarray) -> float | None:
         """Record a pinch-off event when the neck falls below the resolvable width
@@ -207,6 +215,15 @@ class Recorder:
         return summary
 
 
+def free_volume(setup: Setup, state: np.ndarray, values: dict) -> dict:
+    """The diffuse volume where no constraint holds it (a fixed pressure), else {}."""
+    if "volume" in values:
+        return {}
+    from .model import VolumeConstraint, Workspace
+
+    return {"volume": VolumeConstraint().value(Workspace(setup.grid, state))}
+
+
 def make_summary(setup: Setup, last: dict, reason: str, wall: float, drift: float,
                  extra: dict) -> dict:
     """The run's figures (docs/summary.md lists every key). ``energy`` is the energy of the
@@ -214,6 +231,9 @@ def make_summary(setup: Setup, last: dict, reason: str, wall: float, drift: floa
     functional the flow decreases."""
     scene, row = setup.scene, last["row"]
     sharp = sharp_summary(setup, last["state"])
+    if "energy_adhesion" in row:  # the diffuse adhesion term: -w x contact area in the limit
+        sharp["energy_parts"]["adhesion"] = row["energy_adhesion"]
+        sharp["energy"] += row["energy_adhesion"]
     summary = {
         "scene": scene.name,
         "model": scene.scene.model,
@@ -240,7 +260,22 @@ def make_summary(setup: Setup, last: dict, reason: str, wall: float, drift: floa
         **extra,
     }
     summary.update(sharp)
+    summary.update(substrate_summary(setup, last))
     return summary
+
+
+def substrate_summary(setup: Setup, last: dict) -> dict:
+    """Contact area and radius of an adhering vesicle (the area within the potential's
+    range, model/substrate.py), and the pole force Fbar = F / (2 pi), F = -mu (eq. 51)."""
+    out = {}
+    for term in setup.model.terms:
+        if term.name == "adhesion":
+            area = term.contact_area(last["state"])
+            out.update(contact_area=area, contact_radius=float(np.sqrt(area / np.pi)))
+    mu = last["row"].get("multiplier_pole_height")
+    if mu is not None:
+        out["pole_force"] = -float(mu) / (2 * np.pi)
+    return out
 
 
 def sharp_summary(setup: Setup, state: np.ndarray) -> dict:
