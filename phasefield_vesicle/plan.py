@@ -8,7 +8,14 @@ import numpy as np
 
 from .config import Scene
 from .run import linear_part
-from .scene import Setup, build, explicit_dt_estimate
+from .scene import (
+    Setup,
+    build,
+    explicit_dt_estimate,
+    grid_layout,
+    memory_estimate,
+    memory_refusal,
+)
 
 
 def step_cost(setup: Setup) -> tuple[float, float, int]:
@@ -47,6 +54,17 @@ def describe(scene: Scene) -> str:
                           "collocation Newton (no grid, no fields); about 20 ms of CPU a "
                           "continuation point, 20-30 ms a closed shape from scratch "
                           "(docs/sharp.md, Timings)"])
+    from .shapes import initial_meridian
+
+    m = scene.membrane
+    cells, _ = grid_layout(scene, initial_meridian(m.initial, m.reduced_volume,
+                                                   m.aspect_ratio)[0], memory=False)
+    refusal = memory_refusal(scene, cells)
+    if refusal is not None:
+        return "\n".join([*head, f"  grid: cells {list(cells)}",
+                          f"  memory: about {memory_estimate(scene, cells) / 2**30:.1f} GiB "
+                          "at least: too large to run here",
+                          f"  run would refuse it: grid.cells: {refusal}"])
     setup = build(scene)
     grid, model, d = setup.grid, setup.model, scene.dynamics
     n = int(np.prod(grid.shape))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -77,11 +78,40 @@ def derived_cells(scene: Scene, box: tuple[float, ...] | None, meridian: np.ndar
     return tuple(next_fast_len(max(4, math.ceil(b / h - 1e-9)), real=True) for b in lengths)
 
 
-def grid_layout(scene: Scene, meridian: np.ndarray) -> tuple[tuple[int, ...], tuple[float, ...]]:
+#: bytes a run holds per cell and field, at least: about 24 float64 arrays (state,
+#: stages, gradients, workspace); the Jacobian's factorization comes on top (plan)
+BYTES_PER_UNKNOWN = 24 * 8
+
+
+def memory_estimate(scene: Scene, cells: tuple[int, ...]) -> int:
+    """Bytes a run of ``cells`` holds at least (BYTES_PER_UNKNOWN per cell and field)."""
+    fields = 1 if scene.phases is None else 2
+    return BYTES_PER_UNKNOWN * fields * math.prod(cells)
+
+
+def machine_memory() -> int:
+    """Bytes of physical memory of this machine."""
+    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+
+
+def memory_refusal(scene: Scene, cells: tuple[int, ...]) -> str | None:
+    """Why ``cells`` cannot run on this machine (None if they fit)."""
+    need, have = memory_estimate(scene, cells), machine_memory()
+    if need <= have:
+        return None
+    fit = have / (need / math.prod(cells))
+    return (f"{list(cells)} ({math.prod(cells):.3g} cells) needs at least "
+            f"{need / 2**30:.1f} GiB, more than this machine's {have / 2**30:.1f} GiB; "
+            f"about {fit:.3g} cells fit (fewer cells, or a wider interface width)")
+
+
+def grid_layout(scene: Scene, meridian: np.ndarray, memory: bool = True
+                ) -> tuple[tuple[int, ...], tuple[float, ...]]:
     """(cells, box) of a scene: as given, or derived (:func:`derived_cells`, docs/configs.md).
 
     Raises ConfigError naming the smallest cells that pass when the given ones leave an
-    interface width below MIN_WIDTH_IN_CELLS spacings."""
+    interface width below MIN_WIDTH_IN_CELLS spacings, and (``memory``) naming the size
+    when the grid would not fit this machine's memory."""
     g = scene.grid
     cells = g.cells or derived_cells(scene, g.box, meridian, g.width_in_cells)
     box = tuple(g.box) if g.box is not None else default_box(scene, meridian, cells)
@@ -97,6 +127,9 @@ def grid_layout(scene: Scene, meridian: np.ndarray) -> tuple[tuple[int, ...], tu
             f"{list(least)} or more pass ({list(good)} for 1 % accuracy), or omit "
             "grid.cells to derive it",
         )
+    refusal = memory_refusal(scene, tuple(cells)) if memory else None
+    if refusal is not None:
+        raise ConfigError(scene.source, "grid.cells", refusal)
     return tuple(cells), box
 
 

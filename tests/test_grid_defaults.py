@@ -75,3 +75,17 @@ def test_default_cells_give_a_sphere_within_one_percent(geometry, extra):
     summary = run(scene)
     assert abs(summary["energy_diffuse"] / (4 * math.pi) - 1) < 0.01
     assert abs(summary["energy"] / (4 * math.pi) - 1) < 0.01
+
+
+def test_a_grid_too_large_for_memory_is_refused_and_plan_prints_the_estimate(capsys):
+    from phasefield_vesicle.cli import main
+
+    huge = ["scene.geometry='3d'", "grid.cells=[4000, 4000, 4000]",
+            "grid.interface_width=0.005"]
+    with pytest.raises(ConfigError) as err:
+        build(load_scene(builtin_config("default"), huge))
+    assert "grid.cells" in str(err.value) and "GiB" in str(err.value)
+    sets = [x for h in huge for x in ("--set", h)]
+    assert main(["plan", *sets]) == 0
+    out = capsys.readouterr().out
+    assert "too large to run here" in out and "GiB" in out
