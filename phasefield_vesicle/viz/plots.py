@@ -15,14 +15,18 @@ from .substrate import draw_plane_2d, draw_plane_3d, substrate_plane
 
 
 def meridian_axes(ax, result: Result, state: np.ndarray, title: str = "") -> None:
-    """phi on the (r, z) half-plane mirrored to -r, with the phi = 0 meridian in black."""
+    """phi on the (r, z) half-plane mirrored to -r, with the phi = 0 meridian: black for
+    one phase, coloured by the composition u (with a colourbar) for two."""
     r, z = result.grid["axis_0"], result.grid["axis_1"]
     phi = state[0]
     rr = np.concatenate([-r[::-1], r])
     full = np.concatenate([phi[::-1], phi], axis=0)
-    ax.imshow(full.T, origin="lower", extent=(rr[0], rr[-1], z[0], z[-1]), cmap="RdBu_r",
-              vmin=-1, vmax=1, alpha=0.55, interpolation="bilinear")
-    ax.contour(rr, z, full.T, levels=[0.0], colors="k", linewidths=1.6)
+    ax.imshow(full.T, origin="lower", extent=(rr[0], rr[-1], z[0], z[-1]), cmap="Greys",
+              vmin=-1.5, vmax=1.5, alpha=0.35, interpolation="bilinear")
+    if len(state) > 1:
+        composition_meridian(ax, result.grid_backend(), state)
+    else:
+        ax.contour(rr, z, full.T, levels=[0.0], colors="k", linewidths=1.6)
     plane = substrate_plane(result)
     if plane is not None:
         draw_plane_2d(ax, plane[1], float(z[0]))
@@ -31,6 +35,31 @@ def meridian_axes(ax, result: Result, state: np.ndarray, title: str = "") -> Non
     ax.set_xlabel("r / R0")
     ax.set_ylabel("z / R0")
     ax.set_title(title)
+
+
+def composition_meridian(ax, grid, state: np.ndarray) -> None:
+    """The phi = 0 meridian (mirrored) coloured by u, with a colourbar naming the phases."""
+    from matplotlib.collections import LineCollection
+
+    from .movie import COMPOSITION_CMAP, _axisymmetric_frame
+
+    norm = matplotlib.colors.Normalize(-1, 1)
+    curves, values = _axisymmetric_frame(grid, state, True)
+    for curve, vals in zip(curves, values, strict=True):
+        seg = np.stack([curve[:-1], curve[1:]], axis=1)
+        lc = LineCollection(seg, cmap=COMPOSITION_CMAP, norm=norm, linewidths=3.0,
+                            capstyle="round")
+        lc.set_array(0.5 * (vals[:-1] + vals[1:]))
+        ax.add_collection(lc)
+    composition_colorbar(ax, norm)
+
+
+def composition_colorbar(ax, norm) -> None:
+    from .movie import COMPOSITION_CMAP
+
+    sm = plt.cm.ScalarMappable(norm=norm, cmap=COMPOSITION_CMAP)
+    cb = ax.figure.colorbar(sm, ax=ax, shrink=0.7, pad=0.02)
+    cb.set_label("u (+1 phase A, -1 phase B)")
 
 
 def draw_mesh(ax, verts: np.ndarray, faces: np.ndarray, values: np.ndarray | None = None,
@@ -60,10 +89,14 @@ def surface_axes(ax, result: Result, state: np.ndarray, title: str = "") -> None
     grid = result.grid_backend()
     verts, faces = isosurface(grid, state[0])
     if len(state) > 1:
+        norm = matplotlib.colors.Normalize(-1, 1)
         u = np.clip(sample_on_surface(grid, state[1], verts, order=1), -1, 1)
-        draw_mesh(ax, verts, faces, u, plt.cm.coolwarm, matplotlib.colors.Normalize(-1, 1))
+        draw_mesh(ax, verts, faces, u, plt.cm.coolwarm, norm)
+        composition_colorbar(ax, norm)
     else:
         draw_mesh(ax, verts, faces)
+    for axis, name in zip("xyz", ("x / R0", "y / R0", "z / R0"), strict=True):
+        getattr(ax, f"set_{axis}label")(name)
     lim = np.abs(verts).max()
     plane = substrate_plane(result)
     if plane is not None:

@@ -19,3 +19,26 @@ def test_plot_writes_a_png(scene_factory, tmp_path, geometry, cells, eps, box):
     image = mpimg.imread(out)
     assert image.shape[0] > 300 and image.shape[1] > 600
     assert image.std() > 0.05  # not blank
+
+
+def test_two_phase_meridian_is_coloured_by_composition(scene_factory, tmp_path):
+    """plot of a two-phase result: the phi = 0 meridian carries u (both phases), with a
+    colourbar naming them."""
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import LineCollection
+
+    from phasefield_vesicle.io.results import load_result
+    from phasefield_vesicle.viz.plots import meridian_axes
+
+    scene = scene_factory("axisymmetric", (40, 80), eps=0.1, grid={"box": [1.6, 3.2]},
+                          dynamics={"max_steps": 2},
+                          phases={"fraction": 0.3, "interface_width": 0.15, "initial": "cap"})
+    run(scene, tmp_path)
+    res = load_result(tmp_path)
+    fig, ax = plt.subplots()
+    meridian_axes(ax, res, res.final_state)
+    lines = [c for c in ax.collections if isinstance(c, LineCollection)]
+    values = [v for c in lines for v in c.get_array()]
+    assert lines and min(values) < -0.9 and max(values) > 0.9
+    assert any("phase A" in a.get_ylabel() for a in fig.axes if a is not ax)
+    plt.close(fig)
