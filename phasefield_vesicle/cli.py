@@ -110,7 +110,8 @@ def cmd_movie(args) -> int:
     elif args.set or args.run_dir or args.overwrite:
         raise UsageError("--set, --run-dir and --overwrite apply only to a scene file "
                          "(CONFIG.toml)")
-    out = make_movie(source, args.out, fps=args.fps, max_frames=args.frames, dpi=args.dpi)
+    out = make_movie(source, args.out, fps=args.fps, max_frames=args.frames, dpi=args.dpi,
+                     progress=not args.quiet)
     print(out)
     return 0
 

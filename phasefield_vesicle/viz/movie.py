@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -357,8 +358,10 @@ def _writer(suffix: str, fps: int):
 
 
 def make_movie(directory: str | Path, out: str | Path | None = None, *, fps: int = 12,
-               max_frames: int = 80, dpi: int = 90, width: float = 10.0) -> Path:
-    """Write the movie of the run in ``directory``; returns its path.
+               max_frames: int = 80, dpi: int = 90, width: float = 10.0,
+               progress: bool = False) -> Path:
+    """Write the movie of the run in ``directory``; returns its path. With ``progress``,
+    a line on stderr every tenth of the frames, with the time left.
 
     Raises :class:`ResultError` for a missing, corrupt or snapshot-less result or an
     unwritable target, :class:`UsageError` for an unknown format (or .mp4 without
@@ -376,6 +379,8 @@ def make_movie(directory: str | Path, out: str | Path | None = None, *, fps: int
         raise ResultError(f"{result.path}: a sharp-model result has no time series of "
                           "fields; movies are made from phase-field runs")
     writer = _writer(suffix, fps)
+    report = _Report(progress)
+    report.line(f"extracting the surfaces of up to {max_frames} frames")
     frames = _frames(result, max_frames)
     fields = result.attrs.get("fields") or []
     geometry = result.attrs.get("geometry", "axisymmetric")
@@ -391,9 +396,10 @@ def make_movie(directory: str | Path, out: str | Path | None = None, *, fps: int
     tmp = out.with_name(f".{out.stem}.tmp-{os.getpid()}{out.suffix}")
     try:
         with writer.saving(movie.fig, str(tmp), dpi):
-            for frame in frames:
+            for i, frame in enumerate(frames, 1):
                 movie.draw(frame)
                 writer.grab_frame()
+                report.frame(i, len(frames))
         os.replace(tmp, out)
     except (OSError, RuntimeError, ValueError) as err:
         # RuntimeError/ValueError: ffmpeg's pipe breaking (e.g. a full disk)
@@ -403,6 +409,25 @@ def make_movie(directory: str | Path, out: str | Path | None = None, *, fps: int
         with contextlib.suppress(OSError):
             tmp.unlink()
     return out
+
+
+class _Report:
+    """Progress lines of ``make_movie`` on stderr (one per tenth of the frames)."""
+
+    def __init__(self, enabled: bool):
+        import time
+
+        self.enabled, self.clock, self.start = enabled, time.monotonic, time.monotonic()
+
+    def line(self, text: str) -> None:
+        if self.enabled:
+            print(f"  movie: {text}", file=sys.stderr, flush=True)
+
+    def frame(self, i: int, n: int) -> None:
+        if i == n or i % max(1, n // 10) == 0:
+            elapsed = self.clock() - self.start
+            self.line(f"frame {i} / {n}, {elapsed:.0f} s, about "
+                      f"{elapsed * (n - i) / i:.0f} s left")
 
 
 __all__ = ["FORMATS", "default_movie_path", "ffmpeg_available", "make_movie"]

@@ -171,6 +171,11 @@ every = 1
     assert code == 0, capsys.readouterr().err
     assert len(_gif_frames(tmp_path / "m.gif")) == 3  # steps 0..3 thinned to 3
     assert (tmp_path / "run" / "summary.json").exists()
+    capsys.readouterr()
+    assert cli.main(["movie", str(tmp_path / "run"), "--out", str(tmp_path / "n.gif"),
+                     "--frames", "3", "--dpi", "30"]) == 0
+    err = capsys.readouterr().err  # not silent: frame counts with the time left
+    assert "movie: frame 3 / 3" in err and "s left" in err
     assert cli.main(["movie", str(tmp_path / "run"), "--set", "a.b=1"]) == 2
 
 
