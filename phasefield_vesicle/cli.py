@@ -1,4 +1,4 @@
-"""Command line: ``phasefield-vesicle {run, plan, info, plot, check, movie, snapshot} ...``.
+"""Command line: ``phasefield-vesicle {run, plan, info, plot, check, movie, snapshot, sweep}``.
 
 Errors in the input (config, arguments, result files) print one line and exit 2; a run
 that fails (blow-up, repeated rejection) exits 3 and keeps its last checkpoint; Ctrl-C
@@ -131,6 +131,42 @@ def cmd_check(args) -> int:
     return 0 if report.passed else 1
 
 
+def cmd_sweep(args) -> int:
+    """Run a sweep file (``sweep SWEEP.toml``) or draw a sweep's diagram (``sweep plot DIR``)."""
+    if args.target == "plot":
+        from .viz.diagram import plot_sweep
+
+        if not args.dir:
+            raise UsageError("sweep plot needs the sweep's output directory: sweep plot DIR")
+        print(plot_sweep(args.dir, args.out))
+        return 0
+    if args.dir:
+        raise UsageError(f"sweep takes one sweep file, got also '{args.dir}' (to draw a "
+                         "sweep: sweep plot DIR)")
+    from .sweep import DaskEngine, LocalEngine, load_sweep, run_sweep
+
+    sweep = load_sweep(args.target)
+    if args.scheduler and args.scheduler_file:
+        raise UsageError("give --scheduler or --scheduler-file, not both")
+    if args.scheduler or args.scheduler_file:
+        engine = DaskEngine.connect(args.scheduler, args.scheduler_file)
+    else:
+        if args.workers is not None and args.workers < 1:
+            raise UsageError(f"--workers: expected 1 or more, got {args.workers}")
+        engine = LocalEngine(args.workers)
+    out = Path(args.out) if args.out else Path("runs") / sweep.name
+    print(f"{PROG}: sweep '{sweep.name}' ({sweep.model}, {len(sweep.points)} points in "
+          f"{len(sweep.tasks())} tasks) on {engine.label} -> {out}", file=sys.stderr)
+    result = run_sweep(sweep, out, engine, progress=not args.quiet)
+    print(format_summary({k: v for k, v in result.items() if k != "lost"}))
+    print(f"  table                    {out / 'table.csv'}")
+    if result["lost"]:
+        print(f"{PROG}: error: {len(result['lost'])} tasks were not computed (first: "
+              f"{result['lost'][0]}); run the sweep again to compute them", file=sys.stderr)
+        return 3
+    return 0
+
+
 def format_summary(summary: dict) -> str:
     """The summary as aligned 'key  value' lines."""
     lines = []
@@ -217,6 +253,22 @@ def parser() -> argparse.ArgumentParser:
                     help="3D: stations along the boundary curve (default 24)")
     ck.add_argument("--json", action="store_true", help="the same as JSON")
     ck.set_defaults(func=cmd_check)
+
+    sw = sub.add_parser("sweep", help="run a sweep over scene keys (SWEEP.toml; docs/sweeps.md), "
+                        "or draw a finished one: sweep plot DIR")
+    sw.add_argument("target", metavar="SWEEP.toml|plot",
+                    help="a sweep file, or 'plot' followed by a sweep directory")
+    sw.add_argument("dir", nargs="?", metavar="DIR", help="with 'plot': the sweep directory")
+    sw.add_argument("--out", help="sweep: output directory (default: runs/<sweep name>); "
+                    "plot: PNG path (default: DIR/diagram.png)")
+    sw.add_argument("--workers", type=int, metavar="N",
+                    help="local worker processes (default: all cores)")
+    sw.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                    help="run the tasks on this Dask scheduler instead")
+    sw.add_argument("--scheduler-file", metavar="FILE",
+                    help="run the tasks on the Dask scheduler this file describes")
+    sw.add_argument("--quiet", action="store_true", help="no progress line")
+    sw.set_defaults(func=cmd_sweep)
     return p
 
 

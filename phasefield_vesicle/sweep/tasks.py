@@ -1,0 +1,183 @@
+"""What a worker computes: a phase-field point into its own result directory, or a
+sharp line (each point from the previous solution). Returns one record per point.
+
+A point that fails records its one-line reason; nothing a point raises escapes the task,
+so one impossible point never stops the sweep.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+from typing import Any
+
+from ..config import Scene
+from ..errors import RunFailed, VesicleError
+from .spec import Point, Task
+
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
+                    "NUMBA_NUM_THREADS", "VECLIB_MAXIMUM_THREADS")
+#: The figures a point reports (NaN where a model or case has none).
+FIGURES = ("energy", "reduced_volume", "boundary_radius", "neck_radius", "pressure")
+
+
+def pin_threads() -> None:
+    """One BLAS / OpenMP / numba thread in this process (a worker shares its cores)."""
+    for name in THREAD_VARIABLES:
+        os.environ[name] = "1"
+    try:
+        import numba
+
+        numba.set_num_threads(1)
+    except (ImportError, ValueError):  # numba absent, or its pool already smaller
+        pass
+
+
+def one_line(err: BaseException) -> str:
+    """An error as one line of at most 300 characters."""
+    text = " ".join(str(err).split()) or type(err).__name__
+    if not isinstance(err, VesicleError):
+        text = f"internal error: {type(err).__name__}: {text}"
+    return text[:300]
+
+
+def branch_of(scene: Scene) -> str:
+    """The shape branch a point is on: [sharp] branch, else the initial shape."""
+    if scene.scene.model == "sharp" and scene.sharp.branch is not None:
+        return scene.sharp.branch
+    initial = scene.membrane.initial
+    return "prolate" if initial == "sphere" and scene.scene.model == "sharp" else initial
+
+
+def record(task: Task, point: Point, status: str, *, reason: str = "", wall: float = 0.0,
+           figures: dict | None = None, converged: bool = False, stop_reason: str = "",
+           directory: str | None = None) -> dict[str, Any]:
+    """The row of a point in the sweep's table."""
+    figures = figures or {}
+    return {
+        "point": point.index, "task": task.id, "status": status, "reason": reason,
+        **{k: _number(figures.get(k)) for k in FIGURES},
+        "branch": branch_of(point.scene), "converged": converged,
+        "stop_reason": stop_reason or status, "wall_seconds": wall, "directory": directory,
+    }
+
+
+def _number(x) -> float | None:
+    if x is None or isinstance(x, bool | str | list | tuple | dict):
+        return None
+    return float(x)
+
+
+# --------------------------------------------------------------------------- phase field
+
+
+def run_point(task: Task, root: str) -> list[dict]:
+    """Run a phase-field point into ``root/<point id>`` (resuming its own checkpoint
+    when an earlier, killed sweep left one); the summary gives the record."""
+    from ..io.results import load_result
+    from ..run import resume_run, run
+
+    pin_threads()
+    (point,) = task.points
+    directory = Path(root) / point.id
+    t0 = time.perf_counter()
+    try:
+        summary = _finished_summary(directory)
+        if summary is None:
+            try:
+                resumable = load_result(directory).checkpoint is not None
+            except VesicleError:
+                resumable = False
+            summary = (resume_run(directory, progress=False) if resumable
+                       else run(point.scene, directory, progress=False))
+    except RunFailed as err:
+        summary = _finished_summary(directory) or {}
+        return [record(task, point, "failed", reason=one_line(err), figures=summary,
+                       wall=time.perf_counter() - t0, stop_reason="failed",
+                       directory=point.id)]
+    except Exception as err:
+        return [record(task, point, "failed", reason=one_line(err),
+                       wall=time.perf_counter() - t0, directory=point.id)]
+    return [record(task, point, "ok", figures=summary, wall=summary.get("wall_seconds", 0.0),
+                   converged=bool(summary.get("converged")),
+                   stop_reason=str(summary.get("stop_reason", "")), directory=point.id)]
+
+
+def _finished_summary(directory: Path) -> dict | None:
+    import json
+
+    path = directory / "summary.json"
+    if not path.exists():
+        return None
+    summary = json.loads(path.read_text())
+    reason = str(summary.get("stop_reason", ""))
+    return None if reason.startswith(("failed", "interrupted")) else summary
+
+
+# --------------------------------------------------------------------------- sharp
+
+
+def solve_sharp(scene: Scene, guess=None):
+    """The sharp solution of a point scene, from ``guess`` (the previous point of the
+    line) where the case's solver takes one (closed, two-phase), else from scratch."""
+    from ..sharp import solve_closed, solve_two_phase
+    from ..sharp.scene import case_of, solve_scene
+
+    case = case_of(scene)
+    if guess is None or case not in ("closed", "two-phase"):
+        return solve_scene(scene)[0][-1]
+    m, sh, ph = scene.membrane, scene.sharp, scene.phases
+    v = None if sh.pressure is not None else m.reduced_volume
+    if case == "closed":
+        return solve_closed(v, branch_of(scene), m.spontaneous_curvature,
+                            bending_modulus=m.bending_modulus, pressure=sh.pressure,
+                            guess=guess, tol=sh.tolerance)
+    return solve_two_phase(v, ph.fraction, ph.line_tension, tuple(ph.bending_modulus),
+                           tuple(ph.spontaneous_curvature), tuple(ph.gaussian_modulus),
+                           branch_of(scene), pressure=sh.pressure, guess=guess,
+                           tol=sh.tolerance)
+
+
+def run_line(task: Task) -> list[dict]:
+    """Follow a sharp line point by point, each from the previous converged solution.
+
+    With ``on_failure = 'end-line'`` a failure after a converged point ends the line
+    (the branch ended there: its remaining points are recorded as skipped); failures
+    before the first converged point are each tried from scratch.
+    """
+    pin_threads()
+    out, guess, ended = [], None, ""
+    key = task.line_key
+    for point in task.points:
+        if ended:
+            out.append(record(task, point, "skipped", reason=ended))
+            continue
+        t0 = time.perf_counter()
+        try:
+            sol = solve_sharp(point.scene, guess)
+        except Exception as err:
+            reason = one_line(err)
+            out.append(record(task, point, "failed", reason=reason,
+                              wall=time.perf_counter() - t0))
+            if guess is not None and task.on_failure == "end-line":
+                value = _value(point, key)
+                ended = f"not tried: the line ended at {key} = {value:g}"
+            continue
+        wall = time.perf_counter() - t0
+        out.append(record(task, point, "ok", wall=wall, converged=True, stop_reason="solved",
+                          figures={k: getattr(sol, k) for k in FIGURES}))
+        guess = sol
+    return out
+
+
+def _value(point: Point, key: str | None) -> float:
+    section, _, name = (key or "").partition(".")
+    return float(getattr(getattr(point.scene, section), name))
+
+
+def compute(task: Task, root: str | None) -> list[dict]:
+    """The records of a task: a sharp line, or a phase-field point under ``root``."""
+    if task.points[0].scene.scene.model == "sharp":
+        return run_line(task)
+    return run_point(task, root)
