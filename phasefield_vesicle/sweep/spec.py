@@ -68,6 +68,9 @@ class SweepSection:
                           "converged point ends the line (its remaining points are recorded "
                           "as skipped); 'continue': every point is tried",
                           choices=("end-line", "continue"))
+    halvings: int = setting(1, doc="sharp lines: a failed step is retried in halved steps "
+                            "this many times before the point counts as failed", low=0,
+                            high=8)
 
 
 @dataclass(frozen=True)
@@ -118,6 +121,7 @@ class Task:
     points: tuple[Point, ...]
     line_key: str | None
     on_failure: str
+    halvings: int
 
 
 @dataclass(frozen=True)
@@ -132,6 +136,7 @@ class Sweep:
     points: tuple[Point, ...]
     line: str | None
     on_failure: str
+    halvings: int
     text: str
 
     @property
@@ -144,12 +149,12 @@ class Sweep:
     def tasks(self) -> list[Task]:
         """Sharp product sweeps: one task per line along ``line``; otherwise one per point."""
         if self.line is None:
-            return [Task(p.id, (p,), None, self.on_failure) for p in self.points]
+            return [Task(p.id, (p,), None, self.on_failure, 0) for p in self.points]
         k = [a.key for a in self.axes].index(self.line)
         lines: dict[tuple, list[Point]] = {}
         for p in self.points:
             lines.setdefault(p.values[:k] + p.values[k + 1:], []).append(p)
-        return [Task(f"line{i:03d}", tuple(pts), self.line, self.on_failure)
+        return [Task(f"line{i:03d}", tuple(pts), self.line, self.on_failure, self.halvings)
                 for i, pts in enumerate(lines.values())]
 
 
@@ -267,7 +272,7 @@ def load_sweep(path: str | Path) -> Sweep:
     model = models.pop()
     line = _line(source, sw, axes, model)
     return Sweep(name, source, model, sw.combine, tuple(axes), points, line, sw.on_failure,
-                 text)
+                 sw.halvings, text)
 
 
 def _combinations(source: str, combine: str, axes: list[Axis]) -> list[tuple]:

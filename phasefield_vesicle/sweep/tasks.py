@@ -7,8 +7,10 @@ so one impossible point never stops the sweep.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -142,38 +144,80 @@ def solve_sharp(scene: Scene, guess=None):
 def run_line(task: Task) -> list[dict]:
     """Follow a sharp line point by point, each from the previous converged solution.
 
-    With ``on_failure = 'end-line'`` a failure after a converged point ends the line
-    (the branch ended there: its remaining points are recorded as skipped); failures
-    before the first converged point are each tried from scratch.
+    A failed step is retried in halved steps, ``task.halvings`` times, by the shared
+    continuation driver (sharp/continuation.follow). With ``on_failure = 'end-line'`` a
+    failure after a converged point ends the line (the branch ended there: its remaining
+    points are recorded as skipped); failures before the first converged point are each
+    tried from scratch.
     """
     pin_threads()
-    out, guess, ended = [], None, ""
-    key = task.line_key
+    out, prev, ended = [], None, ""
     for point in task.points:
         if ended:
             out.append(record(task, point, "skipped", reason=ended))
             continue
         t0 = time.perf_counter()
         try:
-            sol = solve_sharp(point.scene, guess)
+            sol = (solve_sharp(point.scene) if prev is None
+                   else _continue(task, point, *prev))
         except Exception as err:
-            reason = one_line(err)
-            out.append(record(task, point, "failed", reason=reason,
+            out.append(record(task, point, "failed", reason=one_line(err),
                               wall=time.perf_counter() - t0))
-            if guess is not None and task.on_failure == "end-line":
-                value = _value(point, key)
-                ended = f"not tried: the line ended at {key} = {value:g}"
+            if prev is not None and task.on_failure == "end-line":
+                where = value_of(point, task.line_key)
+                ended = f"not tried: the line ended at {task.line_key} = {where:g}"
             continue
-        wall = time.perf_counter() - t0
-        out.append(record(task, point, "ok", wall=wall, converged=True, stop_reason="solved",
-                          figures={k: getattr(sol, k) for k in FIGURES}))
-        guess = sol
+        out.append(record(task, point, "ok", wall=time.perf_counter() - t0, converged=True,
+                          stop_reason="solved", figures={k: getattr(sol, k) for k in FIGURES}))
+        prev = (sol, value_of(point, task.line_key))
     return out
 
 
-def _value(point: Point, key: str | None) -> float:
-    section, _, name = (key or "").partition(".")
+@dataclass
+class _Step:
+    """A line step as the continuation driver sees it."""
+
+    solution: Any = None
+    error: Exception | None = None
+
+    @property
+    def success(self) -> bool:
+        return self.error is None
+
+
+def _continue(task: Task, point: Point, guess, start: float):
+    """The point's solution reached from ``guess`` at line value ``start``."""
+    from ..sharp.continuation import ContinuationFailed, follow
+
+    errors = []
+
+    def step(value: float, prev: _Step) -> _Step:
+        try:
+            return _Step(solve_sharp(with_value(point.scene, task.line_key, value),
+                                     prev.solution))
+        except RunFailed as err:
+            errors.append(err)
+            return _Step(error=err)
+
+    try:
+        path = follow(step, _Step(guess), start, [value_of(point, task.line_key)],
+                      task.line_key, min_fraction=0.5 ** task.halvings * (1 - 1e-9))
+    except ContinuationFailed as err:
+        raise RunFailed(f"{one_line(errors[-1])} (from {task.line_key} = {err.value:g}, "
+                        f"step halved {task.halvings}x)") from None
+    return path[-1][1].solution
+
+
+def value_of(point: Point, key: str) -> float:
+    section, _, name = key.partition(".")
     return float(getattr(getattr(point.scene, section), name))
+
+
+def with_value(scene: Scene, key: str, value: float) -> Scene:
+    """The scene with one key changed (a value between two validated ones of a line)."""
+    section, _, name = key.partition(".")
+    table = dataclasses.replace(getattr(scene, section), **{name: value})
+    return dataclasses.replace(scene, **{section: table})
 
 
 def compute(task: Task, root: str | None) -> list[dict]:
