@@ -52,14 +52,15 @@ def run_sweep(sweep: Sweep, out: str | Path, engine=None, progress: bool = True)
     """Compute the points of ``sweep`` not yet recorded in ``out``; write the table.
 
     Returns counts: ``points``, ``computed`` (this call), ``ok``, ``failed``, ``skipped``,
-    ``lost`` (tasks whose worker died: computed again by the next run), ``wall_seconds``.
+    ``lost`` (tasks whose worker died: computed again by the next run), ``wall_seconds``
+    and ``cpu_seconds`` (the workers' CPU time in the points computed now).
     """
     engine = engine or LocalEngine()
     store = SweepStore(out, sweep)
     done = store.records()
     todo = [t for t in sweep.tasks() if any(p.index not in done for p in t.points)]
     bar = SweepProgress(len(sweep.points), len(done), progress)
-    t0, computed, lost = time.perf_counter(), 0, []
+    t0, computed, cpu, lost = time.perf_counter(), 0, 0.0, []
     try:
         for task, result in engine.run(compute, todo, str(store.points_dir)):
             if isinstance(result, BaseException):
@@ -67,6 +68,7 @@ def run_sweep(sweep: Sweep, out: str | Path, engine=None, progress: bool = True)
                 continue
             store.append(result)
             computed += len(result)
+            cpu += sum(r.get("cpu_seconds") or 0.0 for r in result)
             bar.update(len(result), sum(r["status"] != "ok" for r in result))
     finally:
         bar.close()
@@ -76,4 +78,4 @@ def run_sweep(sweep: Sweep, out: str | Path, engine=None, progress: bool = True)
     return {"points": len(sweep.points), "computed": computed, "ok": status.count("ok"),
             "failed": status.count("failed"), "skipped": status.count("skipped"),
             "lost": lost, "engine": engine.label,
-            "wall_seconds": time.perf_counter() - t0}
+            "wall_seconds": time.perf_counter() - t0, "cpu_seconds": cpu}

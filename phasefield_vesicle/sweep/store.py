@@ -33,9 +33,9 @@ from .spec import Sweep
 from .tasks import FIGURES
 
 COLUMNS = ("status", "reason", *FIGURES, "branch", "converged", "stop_reason",
-           "wall_seconds", "task", "directory")
+           "wall_seconds", "cpu_seconds", "task", "directory")
 UNITS = {"energy": "k", "boundary_radius": "R0", "neck_radius": "R0", "pressure": "k/R0^3",
-         "wall_seconds": "s"}
+         "wall_seconds": "s", "cpu_seconds": "s"}
 
 
 def fingerprint(sweep: Sweep) -> str:
@@ -164,7 +164,7 @@ class SweepTable:
     def column(self, name: str) -> np.ndarray:
         """A column on the grid of the axes (figures as float with NaN)."""
         values = [row[name] for row in self.rows()]
-        if name in (*FIGURES, "wall_seconds"):
+        if name in (*FIGURES, "wall_seconds", "cpu_seconds"):
             arr = np.array([np.nan if v is None else v for v in values], float)
         elif name == "point":
             arr = np.array(values, int)
@@ -199,7 +199,8 @@ class SweepTable:
         names = self.dimension_names()
         product = self.meta["combine"] == "product"
         dims = tuple(names) if product else ("point",)
-        coords = {n: (n if product else "point", list(a["values"]), {"scene_key": a["key"]})
+        coords = {n: (n if product else "point", _scalars(a["values"]),
+                      {"scene_key": a["key"]})
                   for n, a in zip(names, self.meta["axes"], strict=True)}
         data = {}
         for col in ("point", *COLUMNS):  # a column named like an axis: '<name>_result'
@@ -216,3 +217,10 @@ class SweepTable:
         with atomic_path(path) as tmp:
             ds.to_netcdf(tmp, engine="h5netcdf")
         return path
+
+
+def _scalars(values: list) -> list:
+    """Coordinate values: list-valued ones (e.g. grid.box) as their TOML text."""
+    from ..config import _toml_value
+
+    return [_toml_value(v) if isinstance(v, list) else v for v in values]

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,15 +26,18 @@ FIGURES = ("energy", "reduced_volume", "boundary_radius", "neck_radius", "pressu
 
 
 def pin_threads() -> None:
-    """One BLAS / OpenMP / numba thread in this process (a worker shares its cores)."""
-    for name in THREAD_VARIABLES:
-        os.environ[name] = "1"
-    try:
-        import numba
+    """One BLAS / OpenMP / numba thread in this worker process (workers share the cores).
 
-        numba.set_num_threads(1)
-    except (ImportError, ValueError):  # numba absent, or its pool already smaller
-        pass
+    The variables take effect in libraries imported afterwards; numba, if already
+    imported, is limited through its API (its variable must not change once its
+    threads run)."""
+    imported = "numba" in sys.modules
+    for name in THREAD_VARIABLES:
+        if not (imported and name == "NUMBA_NUM_THREADS"):
+            os.environ[name] = "1"
+    import numba
+
+    numba.set_num_threads(1)
 
 
 def one_line(err: BaseException) -> str:
@@ -53,15 +57,17 @@ def branch_of(scene: Scene) -> str:
 
 
 def record(task: Task, point: Point, status: str, *, reason: str = "", wall: float = 0.0,
-           figures: dict | None = None, converged: bool = False, stop_reason: str = "",
-           directory: str | None = None) -> dict[str, Any]:
-    """The row of a point in the sweep's table."""
+           cpu: float = 0.0, figures: dict | None = None, converged: bool = False,
+           stop_reason: str = "", directory: str | None = None) -> dict[str, Any]:
+    """The row of a point in the sweep's table (``cpu``: this process's CPU seconds,
+    which a loaded machine does not inflate as it does the wall time)."""
     figures = figures or {}
     return {
         "point": point.index, "task": task.id, "status": status, "reason": reason,
         **{k: _number(figures.get(k)) for k in FIGURES},
         "branch": branch_of(point.scene), "converged": converged,
-        "stop_reason": stop_reason or status, "wall_seconds": wall, "directory": directory,
+        "stop_reason": stop_reason or status, "wall_seconds": wall, "cpu_seconds": cpu,
+        "directory": directory,
     }
 
 
@@ -80,10 +86,9 @@ def run_point(task: Task, root: str) -> list[dict]:
     from ..io.results import load_result
     from ..run import resume_run, run
 
-    pin_threads()
     (point,) = task.points
     directory = Path(root) / point.id
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     try:
         summary = _finished_summary(directory)
         if summary is None:
@@ -96,13 +101,14 @@ def run_point(task: Task, root: str) -> list[dict]:
     except RunFailed as err:
         summary = _finished_summary(directory) or {}
         return [record(task, point, "failed", reason=one_line(err), figures=summary,
-                       wall=time.perf_counter() - t0, stop_reason="failed",
-                       directory=point.id)]
+                       wall=time.perf_counter() - t0, cpu=time.process_time() - c0,
+                       stop_reason="failed", directory=point.id)]
     except Exception as err:
         return [record(task, point, "failed", reason=one_line(err),
-                       wall=time.perf_counter() - t0, directory=point.id)]
-    return [record(task, point, "ok", figures=summary, wall=summary.get("wall_seconds", 0.0),
-                   converged=bool(summary.get("converged")),
+                       wall=time.perf_counter() - t0, cpu=time.process_time() - c0,
+                       directory=point.id)]
+    return [record(task, point, "ok", figures=summary, wall=time.perf_counter() - t0,
+                   cpu=time.process_time() - c0, converged=bool(summary.get("converged")),
                    stop_reason=str(summary.get("stop_reason", "")), directory=point.id)]
 
 
@@ -150,26 +156,26 @@ def run_line(task: Task) -> list[dict]:
     points are recorded as skipped); failures before the first converged point are each
     tried from scratch.
     """
-    pin_threads()
     out, prev, ended = [], None, ""
     for point in task.points:
         if ended:
             out.append(record(task, point, "skipped", reason=ended))
             continue
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         try:
             sol = (solve_sharp(point.scene) if prev is None
                    else _continue(task, point, *prev))
         except Exception as err:
             out.append(record(task, point, "failed", reason=one_line(err),
-                              wall=time.perf_counter() - t0))
+                              wall=time.perf_counter() - t0, cpu=time.process_time() - c0))
             if prev is not None and task.on_failure == "end-line":
                 where = value_of(point, task.line_key)
                 ended = f"not tried: the line ended at {task.line_key} = {where:g}"
             continue
-        out.append(record(task, point, "ok", wall=time.perf_counter() - t0, converged=True,
-                          stop_reason="solved", figures={k: getattr(sol, k) for k in FIGURES}))
-        prev = (sol, value_of(point, task.line_key))
+        out.append(record(task, point, "ok", wall=time.perf_counter() - t0,
+                          cpu=time.process_time() - c0, converged=True, stop_reason="solved",
+                          figures={k: getattr(sol, k) for k in FIGURES}))
+        prev = (sol, value_of(point, task.line_key)) if task.line_key else None
     return out
 
 

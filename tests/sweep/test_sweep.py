@@ -1,0 +1,220 @@
+"""Sweeps: sweep files, local and Dask runs that agree, resumption after a kill, failed
+points that keep their reason, phase-field points that `check` and `plot` read."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from phasefield_vesicle.cli import main
+from phasefield_vesicle.errors import ConfigError, UsageError
+from phasefield_vesicle.sweep import LocalEngine, load_sweep, read_table, run_sweep
+
+ROOT = Path(__file__).resolve().parents[2]
+
+CLOSED = """
+[sweep]
+base = "sharp_closed"
+line = "membrane.reduced_volume"
+
+[[sweep.axis]]
+key = "sharp.branch"
+values = ["prolate", "oblate"]
+
+[[sweep.axis]]
+key = "membrane.reduced_volume"
+start = 0.95
+stop = 0.9
+step = 0.05
+
+[sharp]
+continuation = "none"
+"""
+
+
+def _write(tmp_path: Path, text: str, name: str = "sweep.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_axes_points_and_lines(tmp_path):
+    sweep = load_sweep(_write(tmp_path, CLOSED))
+    assert sweep.shape == (2, 2) and sweep.model == "sharp"
+    assert sweep.axes[1].values == (0.95, 0.9)
+    lines = sweep.tasks()
+    assert [t.id for t in lines] == ["line000", "line001"]
+    assert [p.scene.membrane.reduced_volume for p in lines[1].points] == [0.95, 0.9]
+    assert {p.scene.sharp.branch for p in lines[1].points} == {"oblate"}
+    zipped = load_sweep(_write(tmp_path, CLOSED.replace('line = "membrane.reduced_volume"',
+                                                        'combine = "zip"').replace(
+        '["prolate", "oblate"]', '["oblate", "prolate"]')))
+    assert zipped.shape == (2,) and len(zipped.tasks()) == 2
+    assert [p.scene.sharp.branch for p in zipped.points] == ["oblate", "prolate"]
+
+
+@pytest.mark.parametrize("changes", [
+    (('key = "sharp.branch"', 'key = "sharp.colour"'), "sweep.axis[0].key"),
+    (('key = "sharp.branch"', 'key = "nosuch.branch"'), "sweep.axis[0].key"),
+    (('stop = 0.9', 'stop = 1.2'), "membrane.reduced_volume"),
+    (('line = "membrane.reduced_volume"', 'line = "sharp.branch"'), "sweep.line"),
+    (('continuation = "none"', 'continuation = "reduced_volume"'), "sharp.continuation"),
+    (('step = 0.05', ''), "sweep.axis[1]"),
+    (('line = "membrane.reduced_volume"', 'combine = "zip"'), ('step = 0.05', 'step = 0.01'),
+     "sweep.combine"),
+])
+def test_bad_sweep_files_name_the_key(tmp_path, changes):
+    *changes, where = changes
+    text = CLOSED
+    for change in changes:
+        text = text.replace(*change)
+    with pytest.raises(ConfigError) as err:
+        load_sweep(_write(tmp_path, text))
+    assert where in str(err.value) and "\n" not in str(err.value)
+
+
+def test_cli_reports_a_bad_sweep_in_one_line(tmp_path, capsys):
+    path = _write(tmp_path, CLOSED.replace('key = "sharp.branch"', 'key = "sharp.colour"'))
+    assert main(["sweep", str(path), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "sweep.axis[0].key" in err
+
+
+def test_local_run_table_and_rerun(tmp_path):
+    sweep = load_sweep(_write(tmp_path, CLOSED))
+    first = run_sweep(sweep, tmp_path / "out", LocalEngine(1), progress=False)
+    assert first["computed"] == 4 and first["ok"] == 4
+    again = run_sweep(sweep, tmp_path / "out", LocalEngine(1), progress=False)
+    assert again["computed"] == 0
+    import xarray as xr
+
+    with xr.open_dataset(tmp_path / "out" / "table.nc") as ds:
+        e = ds.energy.sel(branch="prolate", reduced_volume=0.9).item()
+        assert ds.energy.dims == ("branch", "reduced_volume")
+        assert ds.reduced_volume.attrs["scene_key"] == "membrane.reduced_volume"
+        assert bool(ds.converged.all())
+    from phasefield_vesicle.sharp import solve_closed
+
+    assert e == pytest.approx(solve_closed(0.9, "prolate").energy, rel=1e-6)
+    rows = (tmp_path / "out" / "table.csv").read_text().splitlines()
+    assert len(rows) == 5 and rows[0].startswith("point,sharp.branch,membrane.reduced_volume")
+    other = load_sweep(_write(tmp_path, CLOSED.replace("0.9", "0.85"), "other.toml"))
+    with pytest.raises(UsageError, match="another sweep"):
+        run_sweep(other, tmp_path / "out", LocalEngine(1), progress=False)
+
+
+def test_dask_local_cluster_matches_the_local_run(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    from phasefield_vesicle.sweep import DaskEngine
+
+    sweep = load_sweep(_write(tmp_path, CLOSED))
+    run_sweep(sweep, tmp_path / "local", LocalEngine(1), progress=False)
+    with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
+                                  host="127.0.0.1", dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        engine = DaskEngine(client)
+        assert "2 workers" in engine.label
+        out = run_sweep(sweep, tmp_path / "dask", engine, progress=False)
+        threads = client.run(lambda: os.environ.get("OPENBLAS_NUM_THREADS"))
+    assert out["ok"] == 4 and set(threads.values()) == {"1"}
+    a = read_table(tmp_path / "local").rows()
+    b = read_table(tmp_path / "dask").rows()
+    for ra, rb in zip(a, b, strict=True):
+        assert ra["energy"] == rb["energy"] and ra["neck_radius"] == rb["neck_radius"]
+        assert ra["status"] == rb["status"] == "ok"
+
+
+def test_killed_sweep_resumes_without_recomputing(tmp_path):
+    """Kill the sweep (SIGKILL) after some points are recorded; the rerun computes only
+    the missing points: the records written before the kill stay as they were."""
+    text = CLOSED.replace('line = "membrane.reduced_volume"', 'combine = "zip"').replace(
+        '["prolate", "oblate"]', '["prolate", "oblate", "prolate", "oblate", "prolate", '
+        '"oblate"]').replace("stop = 0.9\nstep = 0.05", "stop = 0.7\nnum = 6")
+    path = _write(tmp_path, text)
+    out = tmp_path / "out"
+    log = out / "points.jsonl"
+    cmd = [sys.executable, "-m", "phasefield_vesicle", "sweep", str(path), "--out", str(out),
+           "--workers", "1", "--quiet"]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if log.exists() and len(log.read_text().splitlines()) >= 2:
+            break
+        time.sleep(0.05)
+    assert proc.poll() is None, proc.stderr.read().decode()
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    before = log.read_text().splitlines()
+    assert 2 <= len(before) < 6
+    done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    after = log.read_text().splitlines()
+    assert after[: len(before)] == before
+    points = [json.loads(line)["point"] for line in after]
+    assert sorted(points) == list(range(6))
+    assert f"computed                 {6 - len(before)}" in done.stdout
+
+
+def _phase_field_sweep(tmp_path: Path, key: str, values: list) -> Path:
+    return _write(tmp_path, f"""
+[sweep]
+base = "budding"
+
+[[sweep.axis]]
+key = "{key}"
+values = {values}
+
+[grid]
+cells = [24, 72]
+interface_width = 0.15
+
+[phases]
+interface_width = 0.15
+
+[dynamics]
+max_steps = 3
+
+[output]
+every = 1
+""", "pf.toml")
+
+
+def test_impossible_point_keeps_its_reason_and_the_rest_complete(tmp_path):
+    path = _phase_field_sweep(tmp_path, "grid.box", [[1.6, 4.8], [0.6, 4.8], [1.7, 5.0]])
+    result = run_sweep(load_sweep(path), tmp_path / "out", LocalEngine(1), progress=False)
+    assert result["ok"] == 2 and result["failed"] == 1
+    rows = read_table(tmp_path / "out").rows()
+    assert [r["status"] for r in rows] == ["ok", "failed", "ok"]
+    assert "grid.box: [0.6, 4.8] does not hold the initial shape" in rows[1]["reason"]
+    assert "\n" not in rows[1]["reason"]
+    assert np.isfinite(rows[0]["energy"]) and np.isfinite(rows[2]["energy"])
+    import xarray as xr
+
+    with xr.open_dataset(tmp_path / "out" / "table.nc") as ds:
+        assert list(ds.box.values) == ["[1.6, 4.8]", "[0.6, 4.8]", "[1.7, 5.0]"]
+
+
+def test_phase_field_points_are_result_directories(tmp_path, capsys):
+    path = _phase_field_sweep(tmp_path, "phases.line_tension", [3.0, 6.0])
+    assert main(["sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "1",
+                 "--quiet"]) == 0
+    rows = read_table(tmp_path / "out").rows()
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    point = tmp_path / "out" / rows[1]["directory"]
+    assert json.loads((point / "summary.json").read_text())["steps"] == 3
+    capsys.readouterr()
+    assert main(["check", str(point), "--json"]) in (0, 1)
+    assert json.loads(capsys.readouterr().out)
+    assert main(["plot", str(point), "--out", str(tmp_path / "shape.png")]) == 0
+    assert main(["sweep", "plot", str(tmp_path / "out"), "--out",
+                 str(tmp_path / "d.png")]) == 0
+    assert (tmp_path / "d.png").stat().st_size > 10000
