@@ -88,6 +88,26 @@ def test_cli_reports_a_bad_sweep_in_one_line(tmp_path, capsys):
     assert len(err.splitlines()) == 1 and "sweep.axis[0].key" in err
 
 
+def test_core_runs_without_dask_and_xarray(tmp_path):
+    """The sweep works without the optional extras: CSV only, and --scheduler says what
+    to install."""
+    path = _write(tmp_path, CLOSED.replace("stop = 0.9\nstep = 0.05", "stop = 0.95\nnum = 1"))
+    code = f"""
+import sys
+sys.modules.update(dict.fromkeys(["dask", "distributed", "xarray", "h5netcdf"]))
+from phasefield_vesicle.cli import main
+assert main(["sweep", "{path}", "--scheduler", "tcp://127.0.0.1:1"]) == 2
+assert main(["sweep", "{path}", "--out", "{tmp_path / 'out'}", "--workers", "1",
+             "--quiet"]) == 0
+"""
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)}, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert "pip install 'phasefield-vesicle[dask]'" in done.stderr
+    assert (tmp_path / "out" / "table.csv").exists()
+    assert not (tmp_path / "out" / "table.nc").exists()
+
+
 def test_local_run_table_and_rerun(tmp_path):
     sweep = load_sweep(_write(tmp_path, CLOSED))
     first = run_sweep(sweep, tmp_path / "out", LocalEngine(1), progress=False)
