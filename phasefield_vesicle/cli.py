@@ -136,8 +136,9 @@ def cmd_sweep(args) -> int:
     if args.target == "plot":
         from .viz.diagram import plot_sweep
 
-        if not args.dir:
-            raise UsageError("sweep plot needs the sweep's output directory: sweep plot DIR")
+        if not args.dir or args.plot:
+            raise UsageError("sweep plot DIR [--out PNG] draws a finished sweep (--plot "
+                             "belongs to a sweep run)")
         print(plot_sweep(args.dir, args.out))
         return 0
     if args.dir:
@@ -160,6 +161,10 @@ def cmd_sweep(args) -> int:
     result = run_sweep(sweep, out, engine, progress=not args.quiet)
     print(format_summary({k: v for k, v in result.items() if k != "lost"}))
     print(f"  table                    {out / 'table.csv'}")
+    if args.plot:
+        from .viz.diagram import plot_sweep
+
+        print(f"  diagram                  {plot_sweep(out, args.plot)}")
     if result["lost"]:
         print(f"{PROG}: error: {len(result['lost'])} tasks were not computed (first: "
               f"{result['lost'][0]}); run the sweep again to compute them", file=sys.stderr)
@@ -267,6 +272,7 @@ def parser() -> argparse.ArgumentParser:
                     help="run the tasks on this Dask scheduler instead")
     sw.add_argument("--scheduler-file", metavar="FILE",
                     help="run the tasks on the Dask scheduler this file describes")
+    sw.add_argument("--plot", metavar="PNG", help="sweep: draw the diagram there when done")
     sw.add_argument("--quiet", action="store_true", help="no progress line")
     sw.set_defaults(func=cmd_sweep)
     return p
