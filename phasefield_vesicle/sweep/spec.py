@@ -152,8 +152,9 @@ class Sweep:
             return [Task(p.id, (p,), None, self.on_failure, 0) for p in self.points]
         k = [a.key for a in self.axes].index(self.line)
         lines: dict[tuple, list[Point]] = {}
-        for p in self.points:
-            lines.setdefault(p.values[:k] + p.values[k + 1:], []).append(p)
+        for p in self.points:  # the line of a point: its grid index without axis k
+            where = np.unravel_index(p.index, self.shape)
+            lines.setdefault(where[:k] + where[k + 1:], []).append(p)
         return [Task(f"line{i:03d}", tuple(pts), self.line, self.on_failure, self.halvings)
                 for i, pts in enumerate(lines.values())]
 
