@@ -12,6 +12,7 @@ radius of the sphere of equal area; energies in k, the bending modulus of W = k 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import tomllib
 import types
@@ -460,10 +461,16 @@ def _check_value(source: str, name: str, hint: Any, spec: Spec, value: Any) -> A
     return value
 
 
+@functools.cache
+def _hints(cls: type) -> dict[str, Any]:
+    """The resolved annotations of a section class (resolving them costs milliseconds)."""
+    return typing.get_type_hints(cls)
+
+
 def _build_section(source: str, section: str, cls: type, data: Any) -> Any:
     if not isinstance(data, dict):
         raise ConfigError(source, f"[{section}]", "expected a table of keys")
-    hints = typing.get_type_hints(cls)
+    hints = _hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls)}
     unknown = sorted(set(data) - set(fields))
     if unknown:

@@ -238,3 +238,33 @@ def test_phase_field_points_are_result_directories(tmp_path, capsys):
     assert main(["sweep", "plot", str(tmp_path / "out"), "--out",
                  str(tmp_path / "d.png")]) == 0
     assert (tmp_path / "d.png").stat().st_size > 10000
+
+
+@pytest.mark.parametrize("name, shape, tasks", [("budding_diagram", (20, 20), 20),
+                                                ("seifert_branches", (3, 44), 3),
+                                                ("budding_phase_field", (4,), 4)])
+def test_shipped_sweeps_load(name, shape, tasks):
+    sweep = load_sweep(ROOT / "configs" / "sweeps" / f"{name}.toml")
+    assert sweep.shape == shape and len(sweep.tasks()) == tasks
+
+
+def test_energy_crossings_on_the_lower_envelope():
+    from phasefield_vesicle.analysis.diagram import energy_crossings
+
+    x = np.linspace(0.5, 0.9, 21)
+    a, b = 1 + (x - 0.5) ** 2, 1.02 + 0.0 * x  # cross at x = 0.5 + sqrt(0.02)
+    (c,) = energy_crossings(x, {"a": a, "b": b})
+    assert c.x == pytest.approx(0.5 + np.sqrt(0.02), abs=1e-9) and c.energy == pytest.approx(1.02)
+    low = np.where(x < 0.7, 0.9, np.nan)  # a third branch below both there: no transition
+    assert energy_crossings(x, {"a": a, "b": b, "c": low}) == []
+
+
+def test_line_states_mark_the_limit_shape():
+    from phasefield_vesicle.analysis.diagram import line_states
+
+    status = np.array(["ok", "ok", "ok", "failed", "skipped"], dtype=object)
+    assert list(line_states(status, np.array([np.nan, 0.3, 0.05, np.nan, np.nan]))) == [
+        "open-neck shape", "open-neck shape", "open-neck shape", "beyond the limit shape",
+        "beyond the limit shape"]
+    assert line_states(status, np.array([np.nan, 0.3, 0.3, np.nan, np.nan]))[3] == \
+        "no solution"
