@@ -186,9 +186,15 @@ class _Step:
     solution: Any = None
     error: Exception | None = None
 
+    residual = float("nan")  # the error's message carries the solver's residual
+
     @property
     def success(self) -> bool:
         return self.error is None
+
+    @property
+    def message(self) -> str:
+        return one_line(self.error) if self.error else ""
 
 
 def _continue(task: Task, point: Point, guess, start: float):

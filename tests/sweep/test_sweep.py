@@ -268,3 +268,31 @@ def test_line_states_mark_the_limit_shape():
         "beyond the limit shape"]
     assert line_states(status, np.array([np.nan, 0.3, 0.3, np.nan, np.nan]))[3] == \
         "no solution"
+
+
+def test_a_line_halves_a_failed_step_then_ends(tmp_path, monkeypatch):
+    """A step that fails is retried at half the spacing (sweep.halvings = 1); when that
+    fails too the point records the solver's reason and the line's rest is skipped."""
+    from types import SimpleNamespace
+
+    from phasefield_vesicle.errors import RunFailed
+    from phasefield_vesicle.sweep import tasks
+
+    tried = []
+
+    def solve(scene, guess=None):
+        v = scene.membrane.reduced_volume
+        tried.append((round(v, 6), guess is not None))
+        if v < 0.9:
+            raise RunFailed(f"sharp solver did not converge: residual 1e+00 at v = {v:g}")
+        return SimpleNamespace(energy=10 * v, reduced_volume=v, boundary_radius=None,
+                               neck_radius=None, pressure=-1.0)
+
+    monkeypatch.setattr(tasks, "solve_sharp", solve)
+    sweep = load_sweep(_write(tmp_path, CLOSED.replace("stop = 0.9\n", "stop = 0.8\n")))
+    records = tasks.run_line(sweep.tasks()[0])
+    assert [r["status"] for r in records] == ["ok", "ok", "failed", "skipped"]
+    assert tried == [(0.95, False), (0.9, True), (0.85, True), (0.875, True)]
+    assert "residual 1e+00 at v = 0.875" in records[2]["reason"]
+    assert "step halved 1x" in records[2]["reason"]
+    assert records[3]["reason"] == "not tried: the line ended at membrane.reduced_volume = 0.85"
