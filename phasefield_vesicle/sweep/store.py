@@ -81,7 +81,9 @@ class SweepStore:
 
     def append(self, records: list[dict]) -> None:
         """Add the records of a finished task; on disk when this returns."""
-        with open(self.log, "a") as fh:
+        with open(self.log, "a+") as fh:
+            if fh.tell() and _last_char(self.log) != "\n":
+                fh.write("\n")  # after a torn line (a kill mid-write): start a new one
             for r in records:
                 fh.write(json.dumps(_jsonable(r)) + "\n")
             fh.flush()
@@ -96,6 +98,12 @@ class SweepStore:
         except ImportError:
             pass
         return written
+
+
+def _last_char(path: Path) -> str:
+    with open(path, "rb") as fh:
+        fh.seek(-1, os.SEEK_END)
+        return fh.read(1).decode(errors="replace")
 
 
 def _write_text(path: Path, text: str) -> None:

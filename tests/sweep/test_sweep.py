@@ -296,3 +296,17 @@ def test_a_line_halves_a_failed_step_then_ends(tmp_path, monkeypatch):
     assert "residual 1e+00 at v = 0.875" in records[2]["reason"]
     assert "step halved 1x" in records[2]["reason"]
     assert records[3]["reason"] == "not tried: the line ended at membrane.reduced_volume = 0.85"
+
+
+def test_a_torn_last_record_is_ignored_and_recomputed(tmp_path):
+    sweep = load_sweep(_write(tmp_path, CLOSED.replace("stop = 0.9\nstep = 0.05",
+                                                       "stop = 0.95\nnum = 1")))
+    from phasefield_vesicle.sweep import SweepStore
+
+    store = SweepStore(tmp_path / "out", sweep)
+    store.append([{"point": 0, "status": "ok", "energy": 1.0}])
+    with open(store.log, "a") as fh:
+        fh.write('{"point": 1, "sta')  # killed while writing
+    assert set(store.records()) == {0}
+    store.append([{"point": 1, "status": "ok", "energy": 2.0}])
+    assert {k: r["energy"] for k, r in store.records().items()} == {0: 1.0, 1: 2.0}
