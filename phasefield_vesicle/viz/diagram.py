@@ -130,12 +130,13 @@ def _branches(plt, table: SweepTable, which: int):
         ok = np.isfinite(e)
         a0.plot(x[ok], e[ok], "o-", ms=2.5, lw=1.3, color=f"C{i}", label=name)
         a1.plot(x[ok], e[ok] - lowest[ok], "o-", ms=2.5, lw=1.3, color=f"C{i}", label=name)
-    for c in crossings:
+    for i, c in enumerate(crossings):
         for a in (a0, a1):
             a.axvline(c.x, color="0.5", ls=":", lw=1)
         a0.plot([c.x], [c.energy], "kx")
         a1.annotate(f"{c.a}/{c.b}\nv = {c.x:.4f}", (c.x, 0), textcoords="offset points",
-                    xytext=(4, 14), fontsize=8)
+                    xytext=(4, 20 + 34 * i), fontsize=8,
+                    bbox={"boxstyle": "round", "fc": "white", "ec": "0.7"})
     a0.set(xlabel=_label(axes[which]["key"]), ylabel="E / 4 pi k",
            title="energy of each branch")
     a1.set(xlabel=_label(axes[which]["key"]), ylabel="(E - E_lowest) / 4 pi k",

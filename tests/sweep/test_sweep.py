@@ -310,3 +310,22 @@ def test_a_torn_last_record_is_ignored_and_recomputed(tmp_path):
     assert set(store.records()) == {0}
     store.append([{"point": 1, "status": "ok", "energy": 2.0}])
     assert {k: r["energy"] for k, r in store.records().items()} == {0: 1.0, 1: 2.0}
+
+
+@pytest.mark.slow
+def test_seifert_sweep_crossings_match_root_finding(tmp_path):
+    """The shipped three-branch sweep (132 sharp points): the crossings read off its
+    table match brentq on solves at the crossing (sharp.closed.energy_crossing)."""
+    from phasefield_vesicle.analysis.diagram import energy_crossings
+    from phasefield_vesicle.sharp.closed import energy_crossing
+
+    sweep = load_sweep(ROOT / "configs" / "sweeps" / "seifert_branches.toml")
+    run_sweep(sweep, tmp_path / "out", LocalEngine(2), progress=False)
+    table = read_table(tmp_path / "out")
+    x = np.array(table.meta["axes"][1]["values"])
+    found = energy_crossings(x, dict(zip(["prolate", "oblate", "stomatocyte"],
+                                         table.column("energy"), strict=True)))
+    assert [(c.a, c.b) for c in found] == [("oblate", "stomatocyte"), ("prolate", "oblate")]
+    for c, bracket in zip(found, [(0.58, 0.60), (0.64, 0.66)], strict=True):
+        exact = energy_crossing(c.a, c.b, bracket, xtol=1e-8)
+        assert c.x == pytest.approx(exact.v, abs=1e-5)
