@@ -276,14 +276,19 @@ def load_sweep(path: str | Path) -> Sweep:
                  sw.halvings, text)
 
 
-def _combinations(source: str, combine: str, axes: list[Axis]) -> list[tuple]:
+def combinations(combine: str, values: Sequence[Sequence[Any]]) -> list[tuple]:
+    """The points' axis values, in order: every combination (the first axis slowest), or
+    the i-th values together ('zip')."""
     if combine == "product":
-        return list(itertools.product(*(a.values for a in axes)))
-    lengths = {len(a.values) for a in axes}
-    if len(lengths) > 1:
+        return list(itertools.product(*values))
+    return list(zip(*values, strict=True))
+
+
+def _combinations(source: str, combine: str, axes: list[Axis]) -> list[tuple]:
+    if combine == "zip" and len({len(a.values) for a in axes}) > 1:
         raise ConfigError(source, "sweep.combine", "'zip' needs axes of equal length; got "
                           + ", ".join(f"{a.key}: {len(a.values)}" for a in axes))
-    return list(zip(*(a.values for a in axes), strict=True))
+    return combinations(combine, [a.values for a in axes])
 
 
 def _point(source: str, raw: dict, axes: list[Axis], index: int, values: tuple,

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import csv
 import hashlib
-import itertools
 import json
 import os
 from dataclasses import dataclass
@@ -29,7 +28,7 @@ import numpy as np
 
 from ..errors import ResultError, UsageError
 from ..io.atomic import _jsonable, atomic_path
-from .spec import Sweep
+from .spec import Sweep, combinations
 from .tasks import FIGURES
 
 COLUMNS = ("status", "reason", *FIGURES, "branch", "converged", "stop_reason",
@@ -151,16 +150,11 @@ class SweepTable:
             return (len(self.meta["axes"][0]["values"]),)
         return tuple(len(a["values"]) for a in self.meta["axes"])
 
-    def combinations(self) -> list[tuple]:
-        values = [a["values"] for a in self.meta["axes"]]
-        if self.meta["combine"] == "zip":
-            return list(zip(*values, strict=True))
-        return list(itertools.product(*values))
-
     def rows(self) -> list[dict[str, Any]]:
         """One row per point: its index, axis values, then its record's columns."""
         rows = []
-        for index, values in enumerate(self.combinations()):
+        points = combinations(self.meta["combine"], [a["values"] for a in self.meta["axes"]])
+        for index, values in enumerate(points):
             r = self.records.get(index, {"status": "pending"})
             row = {"point": index, **dict(zip(self.keys, values, strict=True))}
             row.update({c: r.get(c) for c in COLUMNS})
