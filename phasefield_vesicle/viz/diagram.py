@@ -125,7 +125,7 @@ def _branches(plt, table: SweepTable, which: int):
     curves = dict(zip(names, energy, strict=True))
     crossings = energy_crossings(x, curves)
     fig, (a0, a1) = plt.subplots(1, 2, figsize=(11, 4.6))
-    lowest = np.nanmin(energy, axis=0) if np.isfinite(energy).any(axis=0).any() else energy[0]
+    lowest = np.fmin.reduce(energy, axis=0)  # NaN only where no branch has a solution
     for i, (name, e) in enumerate(curves.items()):
         ok = np.isfinite(e)
         a0.plot(x[ok], e[ok], "o-", ms=2.5, lw=1.3, color=f"C{i}", label=name)
