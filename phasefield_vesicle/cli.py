@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import sys
 import time
 from pathlib import Path
@@ -20,6 +21,16 @@ from .config import builtin_config, load_scene
 from .errors import UsageError, VesicleError
 
 PROG = "phasefield-vesicle"
+
+
+def default_run_dir(name: str) -> Path:
+    """``runs/<name>`` with the scene name made a single safe path component: every
+    character but letters, digits, ``.``, ``_`` and ``-`` becomes ``_`` and leading dots
+    are dropped, so no separator, ``..``, absolute path or empty name leaves ``runs/``."""
+    safe = re.sub(r"[^\w.-]", "_", name, flags=re.ASCII).lstrip(".")[:100]
+    if not safe.strip("_"):
+        raise UsageError(f"the scene name {name!r} gives no directory name; give --out DIR")
+    return Path("runs") / safe
 
 
 def _scene(args):
@@ -40,7 +51,7 @@ def cmd_run(args) -> int:
         print(format_summary(resume_run(args.resume, progress=False if args.quiet else None)))
         return 0
     scene = _scene(args)
-    out = Path(args.out) if args.out else Path("runs") / scene.name
+    out = Path(args.out) if args.out else default_run_dir(scene.name)
     print(f"{PROG}: running scene '{scene.name}' ({scene.scene.model}, "
           f"{scene.scene.geometry}) -> {out}", file=sys.stderr)
     summary = run(scene, out, progress=False if args.quiet else None)
@@ -99,7 +110,7 @@ def cmd_movie(args) -> int:
         if scene.scene.model == "sharp":
             raise UsageError(f"{source}: a sharp-model scene has no time series of fields; "
                              "movies are made from phase-field scenes")
-        source = Path(args.run_dir) if args.run_dir else Path("runs") / scene.name
+        source = Path(args.run_dir) if args.run_dir else default_run_dir(scene.name)
         print(f"{PROG}: running scene '{scene.name}' -> {source}", file=sys.stderr)
         run(scene, source, progress=False if args.quiet else None)
     elif args.set or args.run_dir:

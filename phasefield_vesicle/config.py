@@ -566,9 +566,17 @@ def builtin_config(name: str = "default") -> Path:
 # --------------------------------------------------------------------------- consistency
 
 
+def _check_name(source: str, name: str) -> None:
+    """A scene name is a label: printable, not blank, at most 200 characters."""
+    if not name.strip() or len(name) > 200 or not name.isprintable():
+        raise ConfigError(source, "scene.name", f"got {name[:40]!r}; allowed: 1 to 200 "
+                          "printable characters, not all blank")
+
+
 def _check_consistency(scene: Scene) -> None:
     """Cross-key checks that a single key's range cannot express."""
     src, m, g = scene.source, scene.membrane, scene.grid
+    _check_name(src, scene.scene.name)
     ndim = 2 if scene.scene.geometry == "axisymmetric" else 3
     if len(g.cells) != ndim:
         raise ConfigError(
