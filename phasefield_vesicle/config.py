@@ -254,8 +254,9 @@ class DynamicsSection:
     )
     tolerance: float = key(
         1e-6,
-        doc="steady state: stop when the relative dissipation rate |dE/dt| / max(|E|, 1) "
-        "of the constrained flow falls below this",
+        doc="steady state: stop when the relative dissipation rate |dE/dt| / (k_max "
+        "max(|E|, 4 pi k_max)) of the constrained flow falls below this (k_max: the "
+        "largest bending modulus; docs/numerics.md)",
         unit="1/tau",
         low=0.0,
         low_open=True,

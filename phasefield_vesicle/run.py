@@ -2,9 +2,13 @@
 
 A run advances the scene's gradient flow until a stop rule fires:
 
-* ``steady state``: the relative dissipation rate ||G_proj||^2 / max(|E|, 1) of the
+* ``steady state``: the relative dissipation rate ||G_proj||^2 / E_scale of the
   constrained flow (dynamics/imex.py: ``equilibrium_multipliers``) is below the scene's
-  ``tolerance`` for three accepted steps in a row — the same measure for every stepper;
+  ``tolerance`` for three accepted steps in a row — the same measure for every stepper.
+  E_scale = k_max max(|E|, 4 pi k_max) (:func:`relative_rate`): relative to the energy,
+  never to less than the 4 pi k of a sphere of the stiffest phase, in the scene's own
+  time unit, so that it cannot vanish with k (max(|E|, 1) made k = 1e-300 "converged"
+  at once);
 * ``t_end``, ``max_steps`` or ``wall_limit`` (wall-clock seconds, over all resumes) reached;
 * ``interrupted`` (Ctrl-C) or ``failed`` (repeated rejection, NaN): the last good state
   is kept as the checkpoint and the run exits non-zero.
@@ -78,6 +82,28 @@ class Progress:
             self.stream.flush()
 
 
+def stiffness(scene: Scene) -> float:
+    """k_max, the largest bending modulus of the scene (of the membrane or its phases)."""
+    if scene.phases is not None:
+        return max(scene.phases.bending_modulus)
+    return scene.membrane.bending_modulus
+
+
+def relative_rate(setup: Setup, ev: Evaluation) -> tuple[np.ndarray, float, float]:
+    """Multipliers, relative dissipation rate and residual of a state.
+
+    rate = ||G_proj||^2 / (k_max max(|E|, 4 pi k_max)): the dissipation dE/dt =
+    -||G_proj||^2 of the constrained flow relative to the energy, but never to less than
+    the bending energy 4 pi k of a sphere (W = k (H - C)^2, eq. 12), per unit of the
+    scene's own relaxation time R0^3 / (M k_max). Both scales are the scene's stiffness,
+    so the rate cannot vanish with it: it is the same for every k (k = 1: the rate of
+    dE/dt / max(|E|, 4 pi) in tau).
+    """
+    k = stiffness(setup.scene)
+    mu, dissipation, residual = equilibrium_multipliers(setup.model, ev, unit=k)
+    return mu, dissipation / max(abs(ev.energy) / k, 4.0 * math.pi), residual
+
+
 @dataclass
 class Recorder:
     """Series, snapshots, checkpoints and stop rules of one run."""
@@ -116,8 +142,7 @@ class Recorder:
                 f"{wall.max():.2f} there): enlarge grid.box"
             )
         neck = self._watch_neck(step, t, state)
-        mu, dissipation, residual = equilibrium_multipliers(model, ev)
-        rate = dissipation / max(abs(ev.energy), 1.0)
+        mu, rate, residual = relative_rate(self.setup, ev)
         rel = np.abs(ev.constraints - model.targets) / model.scales
         self.drift = max(self.drift, float(rel.max()))
         row = {
@@ -408,4 +433,4 @@ def run_imex(setup: Setup, rec: Recorder, start: dict | None = None) -> tuple[st
                     "scheme": d.scheme}
 
 
-__all__ = ["Progress", "Recorder", "run", "run_imex"]
+__all__ = ["Progress", "Recorder", "relative_rate", "run", "run_imex", "stiffness"]

@@ -205,19 +205,21 @@ def combine(coefficients: np.ndarray, arrays) -> np.ndarray:
     return out
 
 
-def equilibrium_multipliers(model: Model, ev: Evaluation) -> tuple[np.ndarray, float, float]:
+def equilibrium_multipliers(model: Model, ev: Evaluation,
+                            unit: float = 1.0) -> tuple[np.ndarray, float, float]:
     """Least-squares multipliers of dE + sum mu dC = 0, the dissipation and the residual.
 
     G_proj = dE + sum_c mu_c dC_c with mu minimizing ||G_proj|| is the projection of the
     energy gradient on the tangent space of the constraints, so the constrained L2 flow
     dissipates dE/dt = -||G_proj||^2 (returned as the dissipation rate, stepper-free).
     At an equilibrium G_proj vanishes and mu are the tension lambda (area) and -p
-    (volume) of eq. 9. Returns (mu, ||G_proj||^2, ||G_proj|| / ||dE||).
+    (volume) of eq. 9. Returns (mu, ||G_proj / unit||^2, ||G_proj|| / ||dE||); ``unit``
+    (e.g. the bending modulus) keeps the square from underflowing for tiny moduli.
     """
     w = np.sqrt(model.grid.cell_volumes).ravel()
     g = (ev.gradient.reshape(ev.gradient.shape[0], -1) * w).ravel()
     c = np.stack([(cg.reshape(cg.shape[0], -1) * w).ravel() for cg in ev.constraint_gradients], 1)
     mu = np.linalg.lstsq(c, -g, rcond=None)[0]
-    proj = g + c @ mu
+    proj = (g + c @ mu) / unit
     norm2 = float(proj @ proj)
-    return mu, norm2, float(np.sqrt(norm2) / max(np.linalg.norm(g), 1e-300))
+    return mu, norm2, float(np.sqrt(norm2) / max(np.linalg.norm(g / unit), 1e-300))
