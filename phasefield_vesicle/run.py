@@ -30,7 +30,7 @@ from .dynamics import TABLEAUX, DtController, IMEXStepper, equilibrium_multiplie
 from .errors import RunFailed
 from .io.results import Result, ResultWriter
 from .model import Evaluation
-from .scene import Setup, build
+from .scene import Setup, build, stiffness
 
 
 class Progress:
@@ -80,13 +80,6 @@ class Progress:
         if self.enabled:
             self.stream.write("\n")
             self.stream.flush()
-
-
-def stiffness(scene: Scene) -> float:
-    """k_max, the largest bending modulus of the scene (of the membrane or its phases)."""
-    if scene.phases is not None:
-        return max(scene.phases.bending_modulus)
-    return scene.membrane.bending_modulus
 
 
 def relative_rate(setup: Setup, ev: Evaluation) -> tuple[np.ndarray, float, float]:
@@ -433,4 +426,4 @@ def run_imex(setup: Setup, rec: Recorder, start: dict | None = None) -> tuple[st
                     "scheme": d.scheme}
 
 
-__all__ = ["Progress", "Recorder", "relative_rate", "run", "run_imex", "stiffness"]
+__all__ = ["Progress", "Recorder", "relative_rate", "run", "run_imex"]

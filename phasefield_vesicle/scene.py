@@ -189,3 +189,9 @@ def explicit_dt_estimate(grid: GridBackend, k: float, eps: float) -> float:
     rho = 2 * k * BENDING_CONSTANT * (eps * lmax**2 + 4 * lmax / eps + 4 / eps**3)
     return 2.0 / rho
 
+
+def stiffness(scene: Scene) -> float:
+    """k_max, the largest bending modulus of the scene (of the membrane or its phases)."""
+    if scene.phases is not None:
+        return max(scene.phases.bending_modulus)
+    return scene.membrane.bending_modulus

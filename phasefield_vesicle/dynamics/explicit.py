@@ -19,7 +19,7 @@ from pde import FieldCollection, PDEBase, ScalarField
 from pde.trackers.base import FinishedSimulation, TrackerBase
 
 from ..errors import RunFailed
-from ..scene import Setup, explicit_dt_estimate
+from ..scene import Setup, explicit_dt_estimate, stiffness
 from .imex import combine, equilibrium_multipliers
 
 
@@ -38,16 +38,35 @@ def as_array(field: ScalarField | FieldCollection) -> np.ndarray:
 class VesiclePDE(PDEBase):
     """py-pde wrapper of a :class:`~phasefield_vesicle.model.Model` (phi, or phi and u)."""
 
-    def __init__(self, setup: Setup):
+    def __init__(self, setup: Setup, dt: float):
         super().__init__()
-        self.model = setup.model
+        self.model, self.dt = setup.model, dt
         self._w = setup.grid.cell_volumes
+        self.energy = np.inf  # of the previous step's state
+        self._floor = 4 * np.pi * stiffness(setup.scene)
 
     def evolution_rate(self, state, t: float = 0):
-        ev = self.model.evaluate(as_array(state))
+        x = as_array(state)
+        if not np.all(np.isfinite(x)):
+            raise RunFailed(f"the state became NaN or inf by t = {t:.6g} (explicit Euler "
+                            f"at dt = {self.dt:.3g}; lower dynamics.dt)")
+        ev = self.model.evaluate(x)
+        self._check_energy(ev.energy, t)
         mu, _, _ = equilibrium_multipliers(self.model, ev)
         rate = -(ev.gradient + combine(mu, ev.constraint_gradients))
         return as_field(state.grid, rate)
+
+    def _check_energy(self, energy: float, t: float) -> None:
+        """Every step: the energy is finite and did not rise (to round-off, 1e-12 of
+        max(|E|, 4 pi k)); an explicit step that raises it is unstable."""
+        previous = self.energy
+        if not np.isfinite(energy) or energy > previous + 1e-12 * max(abs(previous),
+                                                                      self._floor):
+            raise RunFailed(
+                f"explicit Euler is unstable at dt = {self.dt:.3g}: the energy rose from "
+                f"{previous:.8g} to {energy:.8g} by t = {t:.4g} (lower dynamics.dt)"
+            )
+        self.energy = energy
 
     def make_post_step_hook(self, state, backend="numpy"):
         model, w = self.model, self._w
@@ -57,6 +76,9 @@ class VesiclePDE(PDEBase):
 
         def project(state_data, t, post_step_data):
             x = state_data.reshape(nf, *w.shape)
+            if not np.all(np.isfinite(x)):
+                raise RunFailed(f"the state became NaN or inf by t = {t:.6g} (explicit "
+                                f"Euler at dt = {self.dt:.3g}; lower dynamics.dt)")
             for _ in range(2):
                 values, grads = model.constraint_values_gradients(x)
                 flat = grads.reshape(len(grads), -1)
@@ -79,14 +101,7 @@ class _RecordTracker(TrackerBase):
     def handle(self, field, t: float) -> None:
         step = round(t / self.dt)
         x = as_array(field)
-        ev = self.setup.model.evaluate(x)
-        previous = self.rec.last.get("row", {}).get("energy", np.inf)
-        if ev.energy > previous + 1e-12 * max(abs(previous), 1.0):
-            raise RunFailed(
-                f"explicit Euler is unstable at dt = {self.dt:.3g}: the energy rose from "
-                f"{previous:.8g} to {ev.energy:.8g} by t = {t:.4g} (lower dynamics.dt)"
-            )
-        self.rec.record(step, t, self.dt, x, ev)
+        self.rec.record(step, t, self.dt, x, self.setup.model.evaluate(x))
         if (reason := self.rec.stop_reason(t, step)) is not None:
             self.reason = reason
             raise FinishedSimulation(reason)
@@ -99,7 +114,7 @@ def run_explicit(setup: Setup, rec, start: dict | None = None) -> tuple[str, dic
     m, d = scene.membrane, scene.dynamics
     eps = scene.grid.interface_width
     dt = d.dt or 0.9 * explicit_dt_estimate(setup.grid, m.bending_modulus, eps)
-    eq = VesiclePDE(setup)
+    eq = VesiclePDE(setup, dt)
     tracker = _RecordTracker(setup, rec, dt)
     tracker.reason = "t_end"
     x0, t0 = (setup.state, 0.0) if start is None else (start["state"], float(start["t"]))
@@ -109,7 +124,10 @@ def run_explicit(setup: Setup, rec, start: dict | None = None) -> tuple[str, dic
         rec.last = {"state": x0, "t": t0, "step": int(start["step"]), "dt": dt,
                     "mu": start["multipliers"], "loop": {}, "rejected": 0,
                     "row": {k: v[-1] for k, v in rec.writer.series.items()} if rec.writer else {}}
-    eq.solve(state, t_range=(t0, t_end), dt=dt, solver="euler", adaptive=False,
-             tracker=[tracker], backend="numpy")
-    reason = tracker.reason if rec.stop_reason(rec.last["t"], rec.last["step"]) else "t_end"
-    return reason, {"dt_explicit": dt}
+    final = eq.solve(state, t_range=(t0, t_end), dt=dt, solver="euler", adaptive=False,
+                     tracker=[tracker], backend="numpy")
+    t = float(eq.diagnostics["controller"]["t_final"])
+    if round(t / dt) > rec.last["step"]:  # stopped between records: record, check the end
+        x = as_array(final)
+        rec.record(round(t / dt), t, dt, x, setup.model.evaluate(x))
+    return rec.stop_reason(rec.last["t"], rec.last["step"]) or "t_end", {"dt_explicit": dt}
