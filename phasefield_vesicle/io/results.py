@@ -231,10 +231,8 @@ def check_resumable(result: Result) -> None:
     missing = [k for k in RESUME_KEYS if k not in c]
     if missing:
         raise ResultError(f"{where} is incomplete (missing {', '.join(missing)})")
-    for k in ("t", "step", "dt", "dt_next", "rejected"):
-        v = c[k]
-        if isinstance(v, bool) or not isinstance(v, int | float) or not np.isfinite(v):
-            raise ResultError(f"{where} is corrupt ({k} = {v!r})")
+    _check_loop_numbers(where, c)
+    _check_against_series(where, c, result.series)
     state = np.asarray(c["state"])
     cells = tuple(result.grid.get("cells", ()))
     fields = result.attrs.get("fields")
@@ -244,6 +242,77 @@ def check_resumable(result: Result) -> None:
                           f"{shape})")
     if not np.all(np.isfinite(state)):
         raise ResultError(f"{where} is corrupt (the state is not finite)")
+
+
+#: Checkpoint numbers: (key, integer?, lowest allowed, lowest excluded?); the optional
+#: ones (older checkpoints may lack them) are checked only when present.
+_LOOP_NUMBERS = (("step", True, 0, False), ("rejected", True, 0, False),
+                 ("t", False, 0.0, False), ("dt", False, 0.0, False),
+                 ("dt_next", False, 0.0, True))
+_OPTIONAL_NUMBERS = (("steady", True, 0, False), ("drift", False, 0.0, False),
+                     ("elapsed", False, 0.0, False))
+
+
+def _check_loop_numbers(where: str, c: dict) -> None:
+    """Types and ranges of the checkpoint's loop quantities, its multipliers (finite
+    numbers) and events (a JSON list of objects with an "event" name)."""
+    for k, integer, low, low_open in _LOOP_NUMBERS + _OPTIONAL_NUMBERS:
+        if k not in c:
+            continue
+        v = c[k]
+        kind = int if integer else int | float
+        if isinstance(v, bool) or not isinstance(v, kind) or not np.isfinite(v):
+            raise ResultError(f"{where} is corrupt ({k} = {v!r}; expected a finite "
+                              f"{'integer' if integer else 'number'})")
+        if v < low or (low_open and v == low):
+            bound = f"> {low}" if low_open else f">= {low}"
+            raise ResultError(f"{where} is corrupt ({k} = {v!r}; allowed {bound})")
+    for k in ("multipliers", "stage_multipliers", "multiplier_rates"):
+        if k in c and not _finite_numbers(c[k]):
+            raise ResultError(f"{where} is corrupt ({k} = {_short(c[k])}; expected finite "
+                              "numbers)")
+    try:
+        events = json.loads(c.get("events", "[]"))
+    except (TypeError, ValueError, RecursionError):
+        events = None
+    if not isinstance(events, list) or not all(
+            isinstance(e, dict) and isinstance(e.get("event"), str) for e in events):
+        raise ResultError(f"{where} is corrupt (events = {_short(c.get('events'))}; "
+                          'expected a JSON list of {"event": NAME, ...} objects)')
+
+
+def _check_against_series(where: str, c: dict, series: dict) -> None:
+    """The checkpoint is a row of the stored series: its step is there, with its t, and
+    it has one multiplier per constraint (tension, pressure, one per multiplier_ column)."""
+    steps, times = series.get("step"), series.get("t")
+    if steps is None or times is None or len(steps) != len(times):
+        raise ResultError(f"{where}: the series of steps and times is missing or torn")
+    rows = np.flatnonzero(np.asarray(steps) == c["step"])
+    if not len(rows):
+        last = int(np.max(steps)) if len(steps) else "none"
+        raise ResultError(f"{where} is corrupt (step = {c['step']}, but the series ends "
+                          f"at step {last})")
+    t = float(np.asarray(times)[rows[-1]])
+    if not np.isclose(t, c["t"], rtol=1e-12, atol=0.0):
+        raise ResultError(f"{where} is corrupt (t = {c['t']!r}, but the series has t = "
+                          f"{t!r} at step {c['step']})")
+    count = 2 + sum(k.startswith("multiplier_") for k in series)
+    if np.size(c["multipliers"]) != count:
+        raise ResultError(f"{where} is corrupt ({np.size(c['multipliers'])} multipliers, "
+                          f"expected {count}, one per constraint)")
+
+
+def _finite_numbers(value) -> bool:
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        return False
+    return bool(np.all(np.isfinite(a)))
+
+
+def _short(value, n: int = 60) -> str:
+    text = repr(value)
+    return text if len(text) <= n else text[: n - 4] + "...'"
 
 
 def _py(value):
