@@ -15,10 +15,13 @@ import os
 import re
 import sys
 import time
+import warnings
 from pathlib import Path
 
+import numpy as np
+
 from .config import builtin_config, load_scene
-from .errors import UsageError, VesicleError
+from .errors import UsageError, VesicleError, printable
 
 PROG = "phasefield-vesicle"
 
@@ -34,7 +37,7 @@ def default_run_dir(name: str) -> Path:
 
 
 def _scene(args):
-    config = args.config or builtin_config("default")
+    config = builtin_config("default") if args.config is None else args.config
     return load_scene(config, args.set or ())
 
 
@@ -231,12 +234,25 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
+def _check_arguments(args: argparse.Namespace) -> None:
+    """Paths and overrides are text: a NUL character (possible in-process) is refused."""
+    for name, value in vars(args).items():
+        for v in value if isinstance(value, list) else [value]:
+            if isinstance(v, str) and "\0" in v:
+                raise UsageError(f"argument {name}: contains a NUL character")
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
-        return args.func(args)
+        _check_arguments(args)
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            # a result is checked for NaN and inf: numpy's warnings would only precede
+            # the one error line
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return args.func(args)
     except VesicleError as err:
-        print(f"{PROG}: error: {err}", file=sys.stderr)
+        print(f"{PROG}: error: {printable(str(err))}", file=sys.stderr)
         return err.exit_code
     except KeyboardInterrupt:
         print(f"\n{PROG}: interrupted; the last checkpoint is kept", file=sys.stderr)
@@ -244,7 +260,7 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     except OSError as err:  # a path the command was given cannot be read or written
         where = f"{err.filename}: " if err.filename else ""
-        print(f"{PROG}: error: {where}{err.strerror or err}", file=sys.stderr)
+        print(f"{PROG}: error: {printable(f'{where}{err.strerror or err}')}", file=sys.stderr)
         return 2
     except MemoryError:
         print(f"{PROG}: error: out of memory (reduce grid.cells)", file=sys.stderr)

@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import ConfigError
+from .io.files import is_regular_file
 
 REQUIRED = object()
 
@@ -432,7 +433,7 @@ def _check_value(source: str, name: str, hint: Any, spec: Spec, value: Any) -> A
     if typing.get_origin(hint) is tuple:
         item = typing.get_args(hint)[0]
         if not isinstance(value, list | tuple):
-            fail(f"expected a list of {item.__name__}, got {value!r}")
+            fail(f"expected a list of {item.__name__}, got {_brief(value)}")
         if spec.length is not None and len(value) not in spec.length:
             lengths = " or ".join(str(n) for n in spec.length)
             fail(f"expected {lengths} entries, got {len(value)}")
@@ -440,24 +441,24 @@ def _check_value(source: str, name: str, hint: Any, spec: Spec, value: Any) -> A
         return tuple(_check_value(source, name, item, scalar, v) for v in value)
     if hint is bool:
         if not isinstance(value, bool):
-            fail(f"expected true or false, got {value!r}")
+            fail(f"expected true or false, got {_brief(value)}")
         return value
     if hint is int:
         if isinstance(value, bool) or not isinstance(value, int):
-            fail(f"expected an integer, got {value!r}")
+            fail(f"expected an integer, got {_brief(value)}")
     elif hint is float:
         if isinstance(value, bool) or not isinstance(value, int | float):
-            fail(f"expected a number, got {value!r}")
-        value = float(value)
+            fail(f"expected a number, got {_brief(value)}")
+        value = float(value) if abs(value) < 1e308 else math.inf
         if not math.isfinite(value):
-            fail(f"expected a finite number, got {value!r}")
+            fail(f"expected a finite number, got {_brief(value)}")
     elif hint is str:
         if not isinstance(value, str):
-            fail(f"expected a string, got {value!r}")
+            fail(f"expected a string, got {_brief(value)}")
     if spec.choices is not None and value not in spec.choices:
-        fail(f"got {value!r}")
+        fail(f"got {_brief(value)}")
     if isinstance(value, int | float) and not spec.admits(value):
-        fail(f"got {value!r}")
+        fail(f"got {_brief(value)}")
     return value
 
 
@@ -483,11 +484,61 @@ def _build_section(source: str, section: str, cls: type, data: Any) -> Any:
     return cls(**values)
 
 
+#: Deepest nesting of tables and arrays accepted in a scene (sections are depth 1, keys
+#: 2, a list of numbers 3); deeper input is refused before it reaches any recursion.
+MAX_DEPTH = 8
+#: Largest scene file read (a scene is a few hundred bytes).
+MAX_FILE_SIZE = 1 << 20
+
+
+def _brief(value: Any, n: int = 60) -> str:
+    """``repr`` of a config value, cut to ``n`` characters (and safe for any nesting)."""
+    if isinstance(value, list | dict) and _depth(value) > MAX_DEPTH:
+        return f"<{type(value).__name__} nested deeper than {MAX_DEPTH}>"
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) > 10**30:
+        return f"<integer of {len(str(abs(value)))} digits>"
+    text = repr(value)
+    return text if len(text) <= n else text[: n - 4] + "...'"
+
+
+def _depth(value: Any) -> int:
+    """Nesting depth of lists and dicts, without recursion (1 for a flat one)."""
+    depth, level = 0, [value]
+    while level:
+        level = [v for x in level if isinstance(x, list | dict)
+                 for v in (x.values() if isinstance(x, dict) else x)]
+        depth += 1
+        if depth > MAX_DEPTH + 1:
+            break
+    return depth - 1
+
+
+def _toml_loads(text: str, source: str) -> dict:
+    """``tomllib.loads`` with every failure a one-line ConfigError."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise ConfigError(source, None, f"malformed TOML: {err}") from None
+    except RecursionError:
+        raise ConfigError(source, None, f"malformed TOML: nested deeper than {MAX_DEPTH} "
+                          "levels") from None
+    except ValueError as err:  # integer literals beyond Python's conversion limit
+        raise ConfigError(source, None, f"malformed TOML: {str(err)[:80]}") from None
+    _check_depth(data, source)
+    return data
+
+
+def _check_depth(data: dict, source: str) -> None:
+    if _depth(data) > MAX_DEPTH:
+        raise ConfigError(source, None, f"tables or arrays nested deeper than {MAX_DEPTH} "
+                          "levels; a scene has sections of keys with lists of numbers")
+
+
 def parse_value(text: str) -> Any:
     """A ``--set`` value as TOML (``0.8``, ``[32, 64]``, ``"imex"``), else a bare string."""
     try:
         return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
+    except (tomllib.TOMLDecodeError, RecursionError, ValueError):
         return text
 
 
@@ -528,32 +579,42 @@ def scene_from_dict(data: dict, source: str = "<scene>", text: str = "") -> Scen
 
 def scene_from_text(text: str, source: str) -> Scene:
     """Validate a scene from its TOML text (e.g. the copy stored in a result file)."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        raise ConfigError(source, None, f"malformed TOML: {err}") from None
-    return scene_from_dict(data, source, text)
+    return scene_from_dict(_toml_loads(text, source), source, text)
 
 
 def load_scene(path: str | Path, overrides: typing.Iterable[str] = ()) -> Scene:
     """Read, override and validate a scene file."""
-    path = Path(path)
+    text = read_scene_text(path)
     source = str(path)
+    data = _toml_loads(text, source)
+    overrides = list(overrides)
+    if overrides:
+        data = apply_overrides(data, overrides, source)
+        _check_depth(data, source)
+        text = dumps(data)
+    return scene_from_dict(data, source, text)
+
+
+def read_scene_text(path: str | Path) -> str:
+    """The text of a scene file; a path that is empty, not a regular file (a FIFO or a
+    device such as /dev/zero would block or never end), larger than 1 MiB or not UTF-8
+    text is refused before reading, with a one-line ConfigError."""
+    source = str(path)
+    if not source or "\0" in source:
+        raise ConfigError(repr(source), None, "not a file name (empty, or a NUL character)")
     try:
-        text = path.read_text()
+        if not is_regular_file(path):
+            raise ConfigError(source, None, "cannot read the file: not a regular file (a "
+                              "directory, FIFO or device); give a scene TOML file")
+        with open(path, "rb") as fh:
+            data = fh.read(MAX_FILE_SIZE + 1)
+        if len(data) > MAX_FILE_SIZE:
+            raise ConfigError(source, None, f"a scene file is at most {MAX_FILE_SIZE} bytes")
+        return data.decode()
     except OSError as err:
         raise ConfigError(source, None, f"cannot read the file ({err.strerror})") from None
     except UnicodeDecodeError:
         raise ConfigError(source, None, "not a text file") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        raise ConfigError(source, None, f"malformed TOML: {err}") from None
-    overrides = list(overrides)
-    if overrides:
-        data = apply_overrides(data, overrides, source)
-        text = dumps(data)
-    return scene_from_dict(data, source, text)
 
 
 def builtin_config(name: str = "default") -> Path:

@@ -7,6 +7,12 @@ Exit codes: 2 bad input (config, command line, unreadable result), 3 a run that 
 from __future__ import annotations
 
 
+def printable(text: str) -> str:
+    """``text`` on one line: control characters (a newline in a key or section name a
+    user wrote) escaped as in Python literals."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 class VesicleError(Exception):
     """Base class of the errors the command line reports without a traceback."""
 
@@ -21,7 +27,7 @@ class ConfigError(VesicleError):
     def __init__(self, source: str, key: str | None, message: str):
         self.source, self.key, self.message = source, key, message
         where = f"{source}: {key}: " if key else f"{source}: "
-        super().__init__(where + message)
+        super().__init__(printable(where + message))
 
 
 class UsageError(VesicleError):

@@ -112,6 +112,11 @@ def spontaneous_curvature(scene: Scene, arc: np.ndarray, rho: np.ndarray, z: np.
     if not np.all(np.isfinite(values)):
         raise ConfigError(scene.source, "membrane.spontaneous_curvature_profile",
                           "evaluates to NaN or inf somewhere on the grid")
+    spec = type(m).__dataclass_fields__["spontaneous_curvature"].metadata["spec"]
+    if not (spec.admits(values.min()) and spec.admits(values.max())):
+        raise ConfigError(scene.source, "membrane.spontaneous_curvature_profile",
+                          f"takes values in [{values.min():.4g}, {values.max():.4g}] on the "
+                          f"grid; allowed: {spec.describe()}, as for spontaneous_curvature")
     return values
 
 

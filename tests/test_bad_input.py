@@ -63,6 +63,32 @@ CASES = {
                             "dynamics.wall_limit", []),
     "non-finite number": (GOOD.replace("max_steps = 2", "t_end = nan"),
                           "dynamics.t_end: expected a finite number", []),
+    "arrays nested 1000 deep": (GOOD.replace("max_steps = 2", "max_steps = " + "[" * 1000
+                                             + "]" * 1000), "nested deeper than 8", []),
+    "arrays nested 300 deep": (GOOD.replace("max_steps = 2", "max_steps = " + "[" * 300
+                                            + "]" * 300), "nested deeper than 8", []),
+    "tables nested 900 deep": (GOOD + "[phases]\nx = " + "{a = " * 900 + "1" + "}" * 900,
+                               "nested deeper than 8", []),
+    "integer beyond 1.8e308 in an expression": (
+        GOOD.replace("[membrane]", '[membrane]\nspontaneous_curvature_profile = "1'
+                     + "0" * 400 + ' * s"'), "non-finite literal", []),
+    "integer beyond 1.8e308 for a number": (GOOD.replace("max_steps = 2", "t_end = 1"
+                                                         + "0" * 400),
+                                            "dynamics.t_end: expected a finite number", []),
+    "integer of 5000 digits": (GOOD.replace("max_steps = 2", "t_end = 1" + "0" * 5000),
+                               "malformed TOML", []),
+    "profile value out of range": (GOOD.replace(
+        "[membrane]", '[membrane]\nspontaneous_curvature_profile = "1e300"'),
+        "membrane.spontaneous_curvature_profile: takes values in [1e+300, 1e+300]", []),
+    "profile value just out of range": (GOOD.replace(
+        "[membrane]", '[membrane]\nspontaneous_curvature_profile = "20.5 * s / (s + 1e-9)"'),
+        "allowed: [-20, 20]", []),
+    "NUL in the scene name": (GOOD.replace('"bad-input"', '"a\\u0000b"'), "scene.name", []),
+    "empty scene name": (GOOD.replace('"bad-input"', '""'), "scene.name", []),
+    "box of 1e-300 (numpy warnings silenced)": (GOOD.replace("[1.5, 3.84]", "[1e-300, 1e-300]"),
+                                                "grid.box", []),
+    "deep --set": (GOOD, "nested deeper than 8", ["--set", "grid.cells=" + "[" * 20 + "1"
+                                                  + "]" * 20]),
     "bad --set": (GOOD, "expected section.key=value", ["--set", "membrane.reduced_volume"]),
     "--set of an unknown section": (GOOD, "unknown section", ["--set", "colour.red=1"]),
     "--set out of range": (GOOD, "membrane.reduced_volume: got 7", ["--set",
@@ -88,7 +114,9 @@ def _main(*args):
     err = io.StringIO()
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
         code = cli.main([str(a) for a in args])
-    return code, [line for line in err.getvalue().splitlines() if "error" in line]
+    lines = err.getvalue().splitlines()
+    assert not [ln for ln in lines if "Warning" in ln or "Traceback" in ln], lines
+    return code, [line for line in lines if "error" in line]
 
 
 def test_the_good_scene_is_good(tmp_path):

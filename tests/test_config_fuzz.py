@@ -1,4 +1,5 @@
-"""Property: no generated scene file, however wrong, raises anything but ConfigError
+"""Property: no generated scene file, however wrong (values nested 1500 deep, integers
+of 400 digits, control characters and unicode included), raises anything but ConfigError
 from ``load_scene``, nor from ``plan`` (which builds the grid, model and initial state)
 when it loads; the command line answers every one with exit 0 or 2 and at most one
 error line."""
@@ -35,6 +36,10 @@ scalars = st.one_of(
     st.floats(0.0, 1.0),
     st.booleans(),
     st.text(max_size=8),
+    st.text(st.characters(max_codepoint=0x1F), min_size=1, max_size=4),  # control chars
+    st.text(st.characters(min_codepoint=0x80, exclude_categories=("Cs",)), max_size=6),
+    st.integers(10**18, 10**400) | st.integers(-(10**400), -(10**18)),  # beyond floats
+    st.tuples(st.just("deep"), st.integers(2, 1500), st.sampled_from(["array", "table"])),
     st.sampled_from(["sphere", "prolate", "oblate", "cap", "random", "imex", "explicit",
                      "axisymmetric", "3d", "sharp", "phase-field", "RK222", "jacobian"]),
 )
@@ -126,6 +131,9 @@ def _dumps(data: dict) -> str:
 
 
 def _value(v) -> str:
+    if isinstance(v, tuple):  # ("deep", n, kind): an array or inline table n levels deep
+        _, n, kind = v
+        return "[" * n + "1" + "]" * n if kind == "array" else "{a = " * n + "1" + "}" * n
     if isinstance(v, dict):
         return "{" + ", ".join(f"{_key(k)} = {_value(x)}" for k, x in v.items()) + "}"
     if isinstance(v, list):

@@ -27,6 +27,7 @@ import numpy as np
 
 from ..errors import ResultError
 from .atomic import atomic_path, write_json
+from .files import is_regular_file
 
 FORMAT = "phasefield-vesicle/1"
 
@@ -179,6 +180,9 @@ def load_result(directory: str | Path) -> Result:
         raise ResultError(f"{directory}: no such result directory")
     if not path.exists():
         raise ResultError(f"{path}: missing (did the run start?)")
+    for p in (path, directory / "summary.json"):
+        if p.exists() and not is_regular_file(p):
+            raise ResultError(f"{p}: not a regular file (a FIFO, device or directory)")
     try:
         with h5py.File(path, "r") as f:
             attrs = {k: _py(v) for k, v in f.attrs.items()}

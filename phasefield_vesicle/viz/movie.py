@@ -36,6 +36,7 @@ from matplotlib.colors import LightSource, Normalize
 
 from ..errors import ResultError, UsageError
 from ..io.results import Result, load_result
+from .plots import plain
 
 FORMATS = (".mp4", ".gif")
 COMPOSITION_CMAP = "coolwarm"  # u = -1 blue (phase B) .. u = +1 red (phase A)
@@ -175,7 +176,7 @@ class MovieFigure:
                  size: tuple[float, float]):
         self.result, self.frames, self.two_phase = result, frames, two_phase
         self.geometry = result.attrs.get("geometry", "axisymmetric")
-        self.title = str(result.summary.get("scene") or _scene_name(result))
+        self.title = plain(result.summary.get("scene") or _scene_name(result))
         if two_phase:
             self.cmap, self.norm = plt.get_cmap(COMPOSITION_CMAP), Normalize(-1.0, 1.0)
             self.label = "composition u (A = +1, B = -1)"

@@ -13,6 +13,11 @@ import numpy as np
 from ..io.results import Result, load_result
 
 
+def plain(text: object) -> str:
+    """``text`` shown as it is: a ``$`` starts no mathtext (a scene name is a label)."""
+    return str(text).replace("$", r"\$")
+
+
 def meridian_axes(ax, result: Result, state: np.ndarray, title: str = "") -> None:
     """phi on the (r, z) half-plane mirrored to -r, with the phi = 0 meridian in black."""
     r, z = result.grid["axis_0"], result.grid["axis_1"]
@@ -105,7 +110,7 @@ def plot_snapshots(directory: str | Path, count: int, out: str | Path | None = N
             ax.set_axis_off()
         else:
             meridian_axes(fig.add_subplot(1, len(picks), n + 1), result, state, title)
-    fig.suptitle(result.summary.get("scene", directory.name))
+    fig.suptitle(plain(result.summary.get("scene", directory.name)))
     fig.tight_layout()
     out = Path(out) if out else directory / "snapshots.png"
     fig.savefig(out, dpi=100)
@@ -126,7 +131,7 @@ def plot_result(directory: str | Path, out: str | Path | None = None) -> Path:
     out = Path(out) if out else directory / "shape.png"
     state = result.final_state
     summ = result.summary
-    title = f"{summ.get('scene', '')}  E = {summ.get('energy', float('nan')):.4f} k"
+    title = f"{plain(summ.get('scene', ''))}  E = {summ.get('energy', float('nan')):.4f} k"
     if "reduced_volume" in summ:
         title += f", v = {summ['reduced_volume']:.4f}"
     fig = plt.figure(figsize=(10, 5))
