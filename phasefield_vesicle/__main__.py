@@ -1,5 +1,20 @@
+"""``python -m phasefield_vesicle``: the command line. A SIGINT or SIGTERM while it
+starts (the imports take a second or two) ends it with one line and exit 130 / 143."""
+
+import signal
 import sys
 
-from .cli import main
 
+def _starting(signum, frame):
+    name = signal.Signals(signum).name
+    print(f"phasefield-vesicle: {name} while starting; nothing was run", file=sys.stderr)
+    raise SystemExit(128 + signum)
+
+
+for _s in (signal.SIGINT, signal.SIGTERM):
+    signal.signal(_s, _starting)
+
+from .cli import main  # noqa: E402
+
+signal.signal(signal.SIGINT, signal.default_int_handler)
 sys.exit(main())

@@ -1,10 +1,12 @@
 """Command line: ``phasefield-vesicle {run, plan, info, plot, check, movie, snapshot} ...``.
 
 Errors in the input (config, arguments, result files) print one line and exit 2; a run
-that fails (blow-up, repeated rejection) exits 3 and keeps its last checkpoint; Ctrl-C
-exits 130 after saving. Nothing prints a traceback: an operating-system error (a path
-that cannot be read or written) is one line and exit 2, an unexpected internal error
-one line and exit 1 (set ``PHASEFIELD_VESICLE_TRACEBACK=1`` to see the traceback).
+that fails (blow-up, repeated rejection) exits 3 and keeps its last checkpoint; SIGINT
+(Ctrl-C) and SIGTERM end a run between steps with its checkpoint and summary written,
+one line naming ``--resume`` and exit 130 / 143. Nothing prints a traceback: an
+operating-system error (a path that cannot be read or written) is one line and exit 2,
+an unexpected internal error one line and exit 1 (set ``PHASEFIELD_VESICLE_TRACEBACK=1``
+to see the traceback).
 """
 
 from __future__ import annotations
@@ -21,7 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from .config import builtin_config, load_scene
-from .errors import UsageError, VesicleError, printable
+from .errors import Interrupted, UsageError, VesicleError, printable
+from .signals import terminate_raises
 
 PROG = "phasefield-vesicle"
 
@@ -42,6 +45,17 @@ def _scene(args):
 
 
 def cmd_run(args) -> int:
+    try:
+        return _run(args)
+    except Interrupted as err:  # before the run began: say what is left and what to do
+        if err.detailed:
+            raise
+        what = (f"the run was not resumed; resume with '{PROG} run --resume {args.resume}'"
+                if args.resume else "nothing was recorded; run it again")
+        raise Interrupted(err.signum, f"interrupted by {err.name}: {what}") from None
+
+
+def _run(args) -> int:
     from .run import resume_run, run
 
     if args.resume:
@@ -246,11 +260,14 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
         _check_arguments(args)
-        with warnings.catch_warnings(), np.errstate(all="ignore"):
+        with warnings.catch_warnings(), np.errstate(all="ignore"), terminate_raises():
             # a result is checked for NaN and inf: numpy's warnings would only precede
             # the one error line
             warnings.simplefilter("ignore", RuntimeWarning)
             return args.func(args)
+    except Interrupted as err:
+        print(f"{PROG}: {printable(str(err))}", file=sys.stderr)
+        return err.exit_code
     except VesicleError as err:
         print(f"{PROG}: error: {printable(str(err))}", file=sys.stderr)
         return err.exit_code

@@ -1,7 +1,8 @@
 """Exceptions that the command line turns into one-line messages and exit codes.
 
 Exit codes: 2 bad input (config, command line, unreadable result), 3 a run that failed
-(blow-up, repeated step rejection, constraint drift, a solver that did not converge).
+(blow-up, repeated step rejection, constraint drift, a solver that did not converge),
+130 / 143 a run stopped by SIGINT / SIGTERM (128 + the signal number).
 """
 
 from __future__ import annotations
@@ -46,3 +47,16 @@ class RunFailed(VesicleError):
     """A simulation stopped because it could not continue (the last checkpoint is kept)."""
 
     exit_code = 3
+
+
+class Interrupted(VesicleError):
+    """A run stopped by SIGINT or SIGTERM (exit 128 + the signal number: 130, 143)."""
+
+    def __init__(self, signum: int, message: str = ""):
+        import signal
+
+        self.signum = signum
+        self.name = signal.Signals(signum).name
+        self.exit_code = 128 + signum
+        self.detailed = bool(message)  # says where the run stopped and what to do
+        super().__init__(message or f"interrupted by {self.name}")

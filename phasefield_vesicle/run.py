@@ -10,14 +10,17 @@ A run advances the scene's gradient flow until a stop rule fires:
   time unit, so that it cannot vanish with k (max(|E|, 1) made k = 1e-300 "converged"
   at once);
 * ``t_end``, ``max_steps`` or ``wall_limit`` (wall-clock seconds, over all resumes) reached;
-* ``interrupted`` (Ctrl-C) or ``failed`` (repeated rejection, NaN): the last good state
-  is kept as the checkpoint and the run exits non-zero.
+* ``interrupted (SIGINT)`` / ``(SIGTERM)`` or ``failed`` (repeated rejection, NaN): the
+  last good state is kept as the checkpoint and the run exits non-zero. A signal is
+  acted on between steps, never inside a write (signals.py); the interrupted run's
+  resume reaches the uninterrupted end state bit for bit.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import signal
 import sys
 import time
 from dataclasses import dataclass, field
@@ -25,9 +28,10 @@ from pathlib import Path
 
 import numpy as np
 
+from . import signals
 from .config import Scene, scene_to_dict
 from .dynamics import TABLEAUX, DtController, IMEXStepper, equilibrium_multipliers
-from .errors import RunFailed
+from .errors import Interrupted, RunFailed
 from .io.results import Result, ResultWriter
 from .model import Evaluation
 from .scene import Setup, build, stiffness
@@ -203,8 +207,9 @@ class Recorder:
             return "wall_limit"
         return None
 
-    def finish(self, reason: str, wall: float, extra: dict) -> dict:
-        """Final snapshot, checkpoint and summary; returns the summary."""
+    def finish(self, reason: str, wall: float, extra: dict, snapshot: bool = True) -> dict:
+        """Final snapshot (unless not ``snapshot``: an interrupted run's resume adds the
+        snapshots an uninterrupted run has), checkpoint and summary; returns the summary."""
         self.progress.update(self.last["step"], self.last["t"], self.last["row"]["energy"],
                              self.last_rate, force=True)
         self.progress.close()
@@ -212,7 +217,7 @@ class Recorder:
         summary = make_summary(self.setup, self.last, reason, wall, self.drift, extra)
         if self.writer is not None:
             steps = self.writer.snapshots
-            if not steps or steps[-1][0] != self.last["step"]:
+            if snapshot and (not steps or steps[-1][0] != self.last["step"]):
                 self.writer.add_snapshot(self.last["step"], self.last["t"], self.last["state"])
             self._checkpoint()
             self.writer.flush(force=True)
@@ -350,18 +355,35 @@ def run(scene: Scene, out_dir: str | Path | None = None, progress: bool | None =
         driver = run_explicit
     else:
         driver = run_imex
-    try:
-        reason, extra = driver(setup, rec, start)
-    except RunFailed as err:
-        if rec.last:
-            rec.finish(f"failed: {err}", rec.progress.elapsed(), {})
-        raise
-    except KeyboardInterrupt:
-        if rec.last:
-            rec.finish("interrupted", rec.progress.elapsed(), {})
-        raise
-    summary = rec.finish(reason, rec.progress.elapsed(), extra)
+    with signals.stop_requests():
+        try:
+            reason, extra = driver(setup, rec, start)
+        except RunFailed as err:
+            if rec.last:
+                rec.finish(f"failed: {err}", rec.progress.elapsed(), {})
+            raise
+        except (Interrupted, KeyboardInterrupt) as err:
+            name = getattr(err, "name", "SIGINT")
+            if rec.last:
+                rec.finish(f"interrupted ({name})", rec.progress.elapsed(), {}, snapshot=False)
+            raise _interrupted(err, rec, out_dir) from None
+        summary = rec.finish(reason, rec.progress.elapsed(), extra)
+        try:
+            signals.check()  # a signal while the run was finishing: report it all the same
+        except Interrupted as err:
+            raise Interrupted(err.signum, f"{err.name} arrived as the run finished "
+                              f"({reason}); the result is complete") from None
     return (summary, rec.last["state"]) if return_state else summary
+
+
+def _interrupted(err: BaseException, rec: Recorder, out_dir) -> Interrupted:
+    """The one line of an interrupted run: where it stopped and how to resume."""
+    signum = getattr(err, "signum", signal.SIGINT)
+    if not rec.last or out_dir is None:
+        return Interrupted(signum)
+    return Interrupted(signum, f"interrupted by {signal.Signals(signum).name} at step "
+                       f"{rec.last['step']} (t = {rec.last['t']:.6g}); the last checkpoint "
+                       f"is kept: resume with 'phasefield-vesicle run --resume {out_dir}'")
 
 
 def resume_run(directory: str | Path, progress: bool | None = None) -> dict:
@@ -412,6 +434,7 @@ def run_imex(setup: Setup, rec: Recorder, start: dict | None = None) -> tuple[st
                                                         rec.writer.series.items()}
                     if rec.writer else {}, "loop": loop(), "rejected": ctrl.total_rejections}
     while (reason := rec.stop_reason(t, step)) is None:
+        signals.check()
         dt = ctrl.dt
         res = stepper.step(x, ev, dt)
         if not res.ok:

@@ -18,6 +18,7 @@ import numpy as np
 from pde import FieldCollection, PDEBase, ScalarField
 from pde.trackers.base import FinishedSimulation, TrackerBase
 
+from .. import signals
 from ..errors import RunFailed
 from ..scene import Setup, explicit_dt_estimate, stiffness
 from .imex import combine, equilibrium_multipliers
@@ -46,6 +47,7 @@ class VesiclePDE(PDEBase):
         self._floor = 4 * np.pi * stiffness(setup.scene)
 
     def evolution_rate(self, state, t: float = 0):
+        signals.check()
         x = as_array(state)
         if not np.all(np.isfinite(x)):
             raise RunFailed(f"the state became NaN or inf by t = {t:.6g} (explicit Euler "
