@@ -1,5 +1,7 @@
 """``python -m phasefield_vesicle``: the command line. A SIGINT or SIGTERM while it
-starts (the imports take a second or two) ends it with one line and exit 130 / 143."""
+starts (the imports take a second or two) ends it with one line and exit 130 / 143;
+the command sets its own handlers (signals.py); after it both are ignored, so that the
+exit of a finished command is not cut short."""
 
 import signal
 import sys
@@ -16,5 +18,6 @@ for _s in (signal.SIGINT, signal.SIGTERM):
 
 from .cli import main  # noqa: E402
 
-signal.signal(signal.SIGINT, signal.default_int_handler)
+for _s in (signal.SIGINT, signal.SIGTERM):
+    signal.signal(_s, signal.SIG_IGN)
 sys.exit(main())

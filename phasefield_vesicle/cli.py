@@ -24,7 +24,7 @@ import numpy as np
 
 from .config import builtin_config, load_scene
 from .errors import Interrupted, UsageError, VesicleError, printable
-from .signals import terminate_raises
+from .signals import signals_raise
 
 PROG = "phasefield-vesicle"
 
@@ -260,7 +260,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
         _check_arguments(args)
-        with warnings.catch_warnings(), np.errstate(all="ignore"), terminate_raises():
+        with warnings.catch_warnings(), np.errstate(all="ignore"), signals_raise():
             # a result is checked for NaN and inf: numpy's warnings would only precede
             # the one error line
             warnings.simplefilter("ignore", RuntimeWarning)

@@ -271,6 +271,13 @@ class DynamicsSection:
         low=0.0,
         low_open=True,
     )
+    on_topology: str = key(
+        "stop", doc="when the number of pieces, the Euler characteristic or the axis "
+        "crossings of the phi = 0 surface change (a pinch-off, fusion, a hole): record "
+        "the event and 'stop', or 'continue' (a steady state after a change is then "
+        "reported as 'steady state after a topology change', not converged)",
+        choices=("stop", "continue"),
+    )
     constraint_tolerance: float = key(
         1e-9,
         doc="largest relative error of area and volume an accepted step may leave",

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import json
 import math
-import signal
 import sys
 import time
 from dataclasses import dataclass, field
@@ -29,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from . import signals
+from .analysis.topology import Topology, topology
 from .config import Scene, scene_to_dict
 from .dynamics import TABLEAUX, DtController, IMEXStepper, equilibrium_multipliers
 from .errors import Interrupted, RunFailed
@@ -116,6 +116,8 @@ class Recorder:
     _last_checkpoint: float = field(default_factory=time.monotonic)
     events: list[dict] = field(default_factory=list)
     pinched: bool = False
+    topology: Topology | None = None
+    topology_changed: bool = False
 
     def restore(self, checkpoint: dict) -> None:
         """Continue the counters of an interrupted run."""
@@ -123,6 +125,8 @@ class Recorder:
         self.drift = float(checkpoint.get("drift", 0.0))
         self.events = json.loads(checkpoint.get("events", "[]"))
         self.pinched = any(e["event"] == "pinch-off" for e in self.events)
+        self.topology_changed = any(e["event"] == "topology" for e in self.events)
+        self.topology = topology(self.setup.grid, np.asarray(checkpoint["state"])[0])
         self.progress.start -= float(checkpoint.get("elapsed", 0.0))
 
     def record(self, step: int, t: float, dt: float, state: np.ndarray, ev: Evaluation,
@@ -139,6 +143,8 @@ class Recorder:
                 f"{wall.max():.2f} there): enlarge grid.box"
             )
         neck = self._watch_neck(step, t, state)
+        if self.setup.grid.geometry == "axisymmetric" or step % scene.output.every == 0:
+            self._watch_topology(step, t, state)
         mu, rate, residual = relative_rate(self.setup, ev)
         rel = np.abs(ev.constraints - model.targets) / model.scales
         self.drift = max(self.drift, float(rel.max()))
@@ -179,6 +185,17 @@ class Recorder:
                                 "neck_radius": neck, "threshold": threshold})
         return neck
 
+    def _watch_topology(self, step: int, t: float, state: np.ndarray) -> None:
+        """Record a topology event when the pieces, Euler characteristic or axis
+        crossings of phi = 0 change (analysis/topology.py); every step on the
+        cylindrical grid (1 ms), at snapshots and the end in 3D (20-50 ms at 48^3-64^3)."""
+        now = topology(self.setup.grid, state[0])
+        if self.topology is not None and now != self.topology:
+            self.topology_changed = True
+            self.events.append({"event": "topology", "step": step, "t": t,
+                                "before": self.topology.as_dict(), "after": now.as_dict()})
+        self.topology = now
+
     def _checkpoint(self) -> None:
         last = self.last
         loop = last["loop"]
@@ -197,8 +214,11 @@ class Recorder:
         d, phases = self.setup.scene.dynamics, self.setup.scene.phases
         if self.pinched and (phases is None or phases.on_pinch == "stop"):
             return "pinch-off"
+        if self.topology_changed and d.on_topology == "stop":
+            return "topology change"
         if self.steady >= 3:
-            return "steady state"
+            return "steady state after a topology change" if self.topology_changed \
+                else "steady state"
         if t >= d.t_end:
             return "t_end"
         if step >= d.max_steps:
@@ -213,6 +233,10 @@ class Recorder:
         self.progress.update(self.last["step"], self.last["t"], self.last["row"]["energy"],
                              self.last_rate, force=True)
         self.progress.close()
+        if self.last["step"] % self.setup.scene.output.every:  # 3D: the end state too
+            self._watch_topology(self.last["step"], self.last["t"], self.last["state"])
+            if self.topology_changed and reason == "steady state":
+                reason = "steady state after a topology change"
         extra = {**extra, "events": self.events}
         summary = make_summary(self.setup, self.last, reason, wall, self.drift, extra)
         if self.writer is not None:
@@ -362,11 +386,15 @@ def run(scene: Scene, out_dir: str | Path | None = None, progress: bool | None =
             if rec.last:
                 rec.finish(f"failed: {err}", rec.progress.elapsed(), {})
             raise
-        except (Interrupted, KeyboardInterrupt) as err:
-            name = getattr(err, "name", "SIGINT")
+        except Interrupted as err:
             if rec.last:
-                rec.finish(f"interrupted ({name})", rec.progress.elapsed(), {}, snapshot=False)
+                rec.finish(f"interrupted ({err.name})", rec.progress.elapsed(), {},
+                           snapshot=False)
             raise _interrupted(err, rec, out_dir) from None
+        except KeyboardInterrupt:  # raised by a caller's own handler: the same, re-raised
+            if rec.last:
+                rec.finish("interrupted (SIGINT)", rec.progress.elapsed(), {}, snapshot=False)
+            raise
         summary = rec.finish(reason, rec.progress.elapsed(), extra)
         try:
             signals.check()  # a signal while the run was finishing: report it all the same
@@ -376,12 +404,11 @@ def run(scene: Scene, out_dir: str | Path | None = None, progress: bool | None =
     return (summary, rec.last["state"]) if return_state else summary
 
 
-def _interrupted(err: BaseException, rec: Recorder, out_dir) -> Interrupted:
+def _interrupted(err: Interrupted, rec: Recorder, out_dir) -> Interrupted:
     """The one line of an interrupted run: where it stopped and how to resume."""
-    signum = getattr(err, "signum", signal.SIGINT)
     if not rec.last or out_dir is None:
-        return Interrupted(signum)
-    return Interrupted(signum, f"interrupted by {signal.Signals(signum).name} at step "
+        return err
+    return Interrupted(err.signum, f"interrupted by {err.name} at step "
                        f"{rec.last['step']} (t = {rec.last['t']:.6g}); the last checkpoint "
                        f"is kept: resume with 'phasefield-vesicle run --resume {out_dir}'")
 

@@ -5,7 +5,7 @@ asked for; the time loop calls :func:`check` once per step and raises
 :class:`~phasefield_vesicle.errors.Interrupted` there, between steps, never inside a
 write: a result file being written when the signal lands is finished, the run writes
 its checkpoint and summary, and the command line exits 128 + the signal number (130 for
-SIGINT, 143 for SIGTERM). Outside a run, :func:`terminate_raises` makes SIGTERM end a
+SIGINT, 143 for SIGTERM). Outside a run, :func:`signals_raise` makes SIGTERM end a
 command like Ctrl-C does, with a message, instead of killing it silently.
 """
 
@@ -38,13 +38,13 @@ def check() -> None:
 
 
 @contextlib.contextmanager
-def _handlers(handler) -> Iterator[None]:
+def _handlers(sigint, sigterm) -> Iterator[None]:
     if threading.current_thread() is not threading.main_thread():
         yield  # only the main thread may set handlers (e.g. a Dask worker's thread)
         return
     old = {s: signal.getsignal(s) for s in SIGNALS}
-    for s in SIGNALS:
-        signal.signal(s, handler)
+    signal.signal(signal.SIGINT, sigint)
+    signal.signal(signal.SIGTERM, sigterm)
     try:
         yield
     finally:
@@ -56,23 +56,18 @@ def _handlers(handler) -> Iterator[None]:
 def stop_requests() -> Iterator[None]:
     """Within: SIGINT and SIGTERM are noted, for :func:`check` to act on."""
     _pending.clear()
-    with _handlers(_note):
+    with _handlers(_note, _note):
         yield
     _pending.clear()
 
 
 @contextlib.contextmanager
-def terminate_raises() -> Iterator[None]:
-    """Within: SIGTERM raises :class:`Interrupted` like SIGINT raises KeyboardInterrupt."""
-    if threading.current_thread() is not threading.main_thread():
+def signals_raise() -> Iterator[None]:
+    """Within: SIGINT raises KeyboardInterrupt and SIGTERM :class:`Interrupted` (a
+    command outside a run ends with a message; ``python -m`` ignores both before and
+    after the command, so that its end is never cut short)."""
+    with _handlers(signal.default_int_handler, _raise):
         yield
-        return
-    old = signal.getsignal(signal.SIGTERM)
-    signal.signal(signal.SIGTERM, _raise)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, old)
 
 
-__all__ = ["check", "stop_requests", "terminate_raises"]
+__all__ = ["check", "signals_raise", "stop_requests"]

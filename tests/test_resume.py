@@ -34,7 +34,7 @@ def test_resume_reproduces_the_uninterrupted_run(scene_factory, tmp_path, monkey
         run(scene, tmp_path / "cut")
     monkeypatch.setattr(Recorder, "record", original)
     cut = load_result(tmp_path / "cut")
-    assert cut.summary["stop_reason"] == "interrupted"
+    assert cut.summary["stop_reason"] == "interrupted (SIGINT)"
     assert cut.checkpoint["step"] == 10
     resumed = resume_run(tmp_path / "cut", progress=False)
     assert resumed["steps"] == full["steps"] and resumed["converged"]

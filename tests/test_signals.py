@@ -157,24 +157,25 @@ def reference(tmp_path_factory):
     base = tmp_path_factory.mktemp("signals")
     config = base / "scene.toml"
     config.write_text(SCENE.format(steps=STEPS))
+    start = time.monotonic()
     proc = subprocess.run([sys.executable, "-m", "phasefield_vesicle", "run", str(config),
                            "--out", str(base / "full"), "--quiet"], capture_output=True,
                           text=True, env=_env(), timeout=300)
     assert proc.returncode == 0, proc.stderr
-    return config, base / "full"
+    return config, base / "full", time.monotonic() - start  # one run process's lifetime
 
 
 def test_signals_inside_writes_and_at_a_random_moment_resume_bit_for_bit(reference, tmp_path):
     """SIGINT inside the first write, SIGTERM inside a write of the resumed run, SIGTERM
     at a random moment of the next resume; then the run is taken to its end."""
-    config, full = reference
+    config, full, seconds = reference
     out = tmp_path / "cut"
     outcome = signal_run([config, "--out", out], out, signal.SIGINT, in_write=True, delay=0)
     assert outcome.kind == "step" and outcome.code == 130, outcome
     outcome = signal_run(["--resume", out], out, signal.SIGTERM, in_write=True, delay=0)
     assert outcome.kind == "step" and outcome.code == 143, outcome
     seed = random.SystemRandom().randrange(2**32)
-    delay = random.Random(seed).uniform(0.0, 5.0)
+    delay = random.Random(seed).uniform(0.0, seconds)
     outcome = signal_run(["--resume", out], out, signal.SIGTERM, in_write=False, delay=delay)
     print(f"SIGTERM after {delay:.2f} s (seed {seed}): {outcome.kind}")
     if outcome.kind == "starting":
@@ -186,9 +187,10 @@ def test_signals_inside_writes_and_at_a_random_moment_resume_bit_for_bit(referen
 @pytest.mark.slow
 def test_signal_campaign(reference, tmp_path):
     """50 SIGINTs and 50 SIGTERMs (PHASEFIELD_VESICLE_SIGNALS per signal), a third of
-    them inside a write, the rest at random moments from the start of the process; each
-    run resumed to its end and compared bit for bit with the uninterrupted run."""
-    config, full = reference
+    them inside a write, the rest at random moments of the process's life (startup
+    included); each run resumed to its end and compared bit for bit with the
+    uninterrupted run."""
+    config, full, seconds = reference
     n = int(os.environ.get("PHASEFIELD_VESICLE_SIGNALS", "50"))
     seed = random.SystemRandom().randrange(2**32)
     rng = random.Random(seed)
@@ -198,7 +200,7 @@ def test_signal_campaign(reference, tmp_path):
     for i, (signum, in_write) in enumerate(trials):
         out = tmp_path / f"cut{i}"
         outcome = signal_run([config, "--out", out], out, signum, in_write=in_write,
-                             delay=rng.uniform(0.0, 8.0))
+                             delay=rng.uniform(0.0, 1.1 * seconds))
         finish(config, out, outcome)
         assert_same_end(full, out)
         key = f"{signal.Signals(signum).name} {'in a write' if in_write else 'random'}: " \
