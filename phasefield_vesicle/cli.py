@@ -12,9 +12,11 @@ to see the traceback).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import re
+import signal
 import sys
 import time
 import warnings
@@ -47,12 +49,25 @@ def _scene(args):
 def cmd_run(args) -> int:
     try:
         return _run(args)
-    except Interrupted as err:  # before the run began: say what is left and what to do
-        if err.detailed:
+    except (Interrupted, KeyboardInterrupt) as err:  # outside the time loop
+        if getattr(err, "detailed", False):
             raise
-        what = (f"the run was not resumed; resume with '{PROG} run --resume {args.resume}'"
-                if args.resume else "nothing was recorded; run it again")
-        raise Interrupted(err.signum, f"interrupted by {err.name}: {what}") from None
+        out = args.resume or args.out
+        signum = getattr(err, "signum", signal.SIGINT)
+        raise Interrupted(signum, f"interrupted by {signal.Signals(signum).name}: "
+                          f"{_left_in(Path(out) if out else None)}") from None
+
+
+def _left_in(directory: Path | None) -> str:
+    """What a run interrupted outside its time loop leaves, and what to do next."""
+    reason = None
+    with contextlib.suppress(OSError, ValueError, AttributeError, TypeError):
+        reason = json.loads((directory / "summary.json").read_text()).get("stop_reason")
+    if isinstance(reason, str) and not reason.startswith(("failed", "interrupted")):
+        return f"the result in {directory} is complete ({reason})"
+    if directory is not None and (directory / "result.h5").exists():
+        return f"resume with '{PROG} run --resume {directory}'"
+    return "nothing was recorded; run it again"
 
 
 def _run(args) -> int:

@@ -399,8 +399,8 @@ def run(scene: Scene, out_dir: str | Path | None = None, progress: bool | None =
         try:
             signals.check()  # a signal while the run was finishing: report it all the same
         except Interrupted as err:
-            raise Interrupted(err.signum, f"{err.name} arrived as the run finished "
-                              f"({reason}); the result is complete") from None
+            raise Interrupted(err.signum, f"{err.name} arrived as the run finished: the "
+                              f"result in {out_dir} is complete ({reason})") from None
     return (summary, rec.last["state"]) if return_state else summary
 
 

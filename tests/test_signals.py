@@ -107,7 +107,7 @@ def signal_run(args: list, out: Path, signum: int, *, in_write: bool, delay: flo
     line = lines[0]
     if "while starting" in line:
         return Outcome(proc.returncode, err, "starting")
-    if "as the run finished" in line:
+    if "is complete" in line:  # the signal came as the run finished
         assert load_result(out).summary["stop_reason"] == "max_steps"
         return Outcome(proc.returncode, err, "finished")
     name = signal.Signals(signum).name
@@ -116,7 +116,7 @@ def signal_run(args: list, out: Path, signum: int, *, in_write: bool, delay: flo
         return Outcome(proc.returncode, err, "before the first record")
     assert f"interrupted by {name}" in line and f"run --resume {out}" in line, line
     res = load_result(out)
-    if "the run was not resumed" in line:  # before the resumed run began: as it was
+    if "at step" not in line:  # before the resumed run began: as it was
         assert res.summary["stop_reason"].startswith("interrupted"), res.summary
     else:
         assert res.summary["stop_reason"] == f"interrupted ({name})", res.summary

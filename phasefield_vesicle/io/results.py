@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import time
 from dataclasses import dataclass, field
@@ -185,10 +186,10 @@ def load_result(directory: str | Path) -> Result:
             raise ResultError(f"{p}: not a regular file (a FIFO, device or directory)")
     try:
         with h5py.File(path, "r") as f:
-            attrs = {k: _py(v) for k, v in f.attrs.items()}
+            attrs = _attributes(f)
             grid = {}
             if "grid" in f:
-                grid = {k: _py(v) for k, v in f["grid"].attrs.items()}
+                grid = _attributes(f["grid"])
                 grid.update({k: f["grid"][k][()] for k in f["grid"]})
             series = {k: f["series"][k][()] for k in f["series"]} if "series" in f else {}
             snaps = f.get("snapshots")
@@ -198,12 +199,12 @@ def load_result(directory: str | Path) -> Result:
             checkpoint = None
             if "checkpoint" in f:
                 c = f["checkpoint"]
-                checkpoint = {"state": c["state"][()], **{k: _py(v) for k, v in c.attrs.items()}}
+                checkpoint = {"state": c["state"][()], **_attributes(c)}
             extra = {k: f[k] for k in f if k not in {"grid", "series", "snapshots", "checkpoint"}}
             for k, v in extra.items():  # other models' groups (e.g. the sharp meridian)
                 if isinstance(v, h5py.Group):
                     attrs[f"group:{k}"] = {n: v[n][()] for n in v if isinstance(v[n], h5py.Dataset)}
-    except (OSError, KeyError, ValueError) as err:
+    except (OSError, KeyError, ValueError, RuntimeError, TypeError, AttributeError) as err:
         raise ResultError(f"{path}: unreadable or corrupt ({err})") from None
     summary = {}
     spath = directory / "summary.json"
@@ -215,7 +216,63 @@ def load_result(directory: str | Path) -> Result:
         if not isinstance(summary, dict):
             raise ResultError(f"{spath}: corrupt (expected a JSON object, got "
                               f"{type(summary).__name__})")
-    return Result(path, attrs, grid, series, snapshot_t, snapshot_step, states, checkpoint, summary)
+    result = Result(path, attrs, grid, series, snapshot_t, snapshot_step, states, checkpoint,
+                    summary)
+    check_layout(result)
+    return result
+
+
+#: More attributes than any writer sets: a count beyond it is a damaged file (whose
+#: iteration HDF5 may take minutes over).
+MAX_ATTRIBUTES = 256
+
+
+def _attributes(obj) -> dict:
+    """The attributes of an HDF5 object as Python values, at most MAX_ATTRIBUTES."""
+    names = []
+    for name in obj.attrs:
+        names.append(name)
+        size = math.prod(obj.attrs.get_id(name).shape or ())
+        if len(names) > MAX_ATTRIBUTES or size > 10**6:
+            raise ValueError(f"more than {MAX_ATTRIBUTES} attributes, or one of {size} "
+                             f"values, on {obj.name}")
+    return {k: _py(obj.attrs[k]) for k in names}
+
+
+def check_layout(result: Result) -> None:
+    """Raise :class:`ResultError` unless a phase-field result has what every reader
+    takes for granted: its grid's cells and axes, snapshot times and steps of one
+    length, and a summary whose stop reason is text."""
+    where = f"{result.path}: corrupt"
+    reason = result.summary.get("stop_reason", "")
+    if not isinstance(reason, str):
+        raise ResultError(f"{result.path.parent / 'summary.json'}: corrupt (stop_reason "
+                          f"{_short(reason)} is not text)")
+    if "fields" not in result.attrs:  # not a phase-field result (e.g. the sharp model)
+        return
+    cells = result.grid.get("cells")
+    if not (isinstance(cells, list) and len(cells) in (2, 3)
+            and all(isinstance(c, int) and c > 0 for c in cells)):
+        raise ResultError(f"{where} (grid cells {_short(cells)})")
+    for i, n in enumerate(cells):
+        axis = np.asarray(result.grid.get(f"axis_{i}", ()))
+        if axis.shape != (n,) or not np.issubdtype(axis.dtype, np.number):
+            raise ResultError(f"{where} (grid axis_{i} missing or not {n} numbers)")
+    for k in ("spacing", "box"):
+        if k in result.grid and not (_finite_numbers(result.grid[k])
+                                     and np.shape(result.grid[k]) == (len(cells),)):
+            raise ResultError(f"{where} (grid {k} {_short(result.grid[k])})")
+    if result.attrs.get("geometry") not in ("axisymmetric", "3d") or not (
+            isinstance(result.attrs["fields"], list)
+            and all(isinstance(f, str) for f in result.attrs["fields"])):
+        raise ResultError(f"{where} (geometry {_short(result.attrs.get('geometry'))}, "
+                          f"fields {_short(result.attrs['fields'])})")
+    lengths = {np.shape(v) for v in result.series.values()}
+    if len(lengths) > 1 or any(len(n) != 1 for n in lengths):
+        raise ResultError(f"{where} (series of different lengths or not 1-D)")
+    if len(result.snapshot_t) != len(result.snapshot_step) or (
+            result.snapshots is not None and len(result.snapshots) != len(result.snapshot_t)):
+        raise ResultError(f"{where} (snapshot times, steps and states differ in number)")
 
 
 #: What ``run --resume`` reads from the checkpoint besides its state.
@@ -246,6 +303,8 @@ def check_resumable(result: Result) -> None:
                           f"{shape})")
     if not np.all(np.isfinite(state)):
         raise ResultError(f"{where} is corrupt (the state is not finite)")
+    if not state[0].min() < 0 < state[0].max():
+        raise ResultError(f"{where} is corrupt (phi does not change sign: no membrane)")
 
 
 #: Checkpoint numbers: (key, integer?, lowest allowed, lowest excluded?); the optional
