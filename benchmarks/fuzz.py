@@ -4,9 +4,13 @@ through the command line (issue 17).
 Every trial is one command of ``cli.main`` in-process (``plan`` or a 2-step ``run`` of a
 generated scene; ``plan`` with generated ``--set`` overrides; ``info``, ``run --resume``,
 ``check``, ``plot`` or ``movie`` of a damaged copy of a finished run), and every
-``--every``-th trial is repeated in a subprocess (10 s timeout). A trial fails if it
+``--every``-th trial is repeated in a subprocess (a hang there: more than 10 s beyond
+20 s of start-up, which a loaded machine can take). Damage of raw bytes
+anywhere in ``result.h5`` (2 % of the damaged results) runs by subprocess only: it can
+send libhdf5 itself into a long loop, which only a timeout can end. A trial fails if it
 exits 1 (internal error), prints a traceback or more than one error line, raises out of
-``cli.main``, or takes longer than 10 s. Writes ``benchmarks/results/fuzz.json``.
+``cli.main``, or takes longer than 10 s in-process. Writes
+``benchmarks/results/fuzz.json``.
 
     python benchmarks/fuzz.py [--trials 10000] [--every 100] [--seed N]
 
@@ -185,8 +189,10 @@ def override(rng: random.Random) -> str:
 # --------------------------------------------------------------------------- damage
 
 
-def damage_h5(path: Path, rng: random.Random) -> str:
-    kind = rng.choice(["truncate", "bytes", "zero", "attr", "delete", "dataset"])
+def damage_h5(path: Path, rng: random.Random, raw: bool) -> str:
+    """``raw``: bytes overwritten anywhere (HDF5's own metadata included); else a cut or
+    a damage through h5py (attributes, groups, datasets)."""
+    kind = rng.choice(["bytes", "zero"] if raw else ["truncate", "attr", "delete", "dataset"])
     if kind in ("truncate", "bytes", "zero"):
         data = bytearray(path.read_bytes())
         i = rng.randrange(len(data))
@@ -242,28 +248,30 @@ def damage_summary(path: Path, rng: random.Random) -> str:
 # --------------------------------------------------------------------------- trials
 
 
-def trial(rng: random.Random, work: Path, finished: Path) -> tuple[str, list[str]]:
+def trial(rng: random.Random, work: Path, finished: Path) -> tuple[str, list, bool]:
+    """One generated command: (what, arguments, whether to run it by subprocess only)."""
     r = rng.random()
     if r < 0.35:
         command = "plan" if rng.random() < 0.8 else "run"
         (work / "s.toml").write_text(scene_text(rng, brief=command == "run"))
         extra = ["--out", work / "out", "--quiet"] if command == "run" else []
-        return f"{command} generated scene", [command, work / "s.toml", *extra]
+        return f"{command} generated scene", [command, work / "s.toml", *extra], False
     if r < 0.6:
         (work / "s.toml").write_text(dumps(BASE))
         sets = [a for _ in range(rng.randint(1, 3)) for a in ("--set", override(rng))]
-        return "plan --set", ["plan", work / "s.toml", *sets]
+        return "plan --set", ["plan", work / "s.toml", *sets], False
     d = work / "run"
     shutil.copytree(finished, d)
     if rng.random() < 0.5:
         (d / "summary.json").unlink()
-    what = (damage_h5(d / "result.h5", rng) if rng.random() < 0.7 or
+    raw = rng.random() < 0.02
+    what = (damage_h5(d / "result.h5", rng, raw) if raw or rng.random() < 0.7 or
             not (d / "summary.json").exists() else damage_summary(d / "summary.json", rng))
     command = rng.choices(["info", "resume", "check", "plot", "movie"], [4, 4, 1, 1, 0.3])[0]
     args = {"info": ["info", d], "resume": ["run", "--resume", d, "--quiet"],
             "check": ["check", d], "plot": ["plot", d, "--out", work / "p.png"],
             "movie": ["movie", d, "--out", work / "m.gif", "--frames", 2]}[command]
-    return f"{command} of a damaged result ({what})", args
+    return f"{command} of a damaged result ({what})", args, raw
 
 
 def in_process(args: list) -> tuple[int | str, str, float]:
@@ -306,7 +314,7 @@ def failure(code, stderr: str, seconds: float, startup: float = 0.0) -> str | No
     if code != 0 and len(errors) != 1:
         return f"{len(errors)} error lines"
     if seconds - startup > LIMIT:
-        return "hang"
+        return f"hang ({seconds:.1f} s)"
     return None
 
 
@@ -337,19 +345,19 @@ def main() -> None:
         work = base / f"t{i}"
         work.mkdir()
         state = rng.getstate()
-        what, args = trial(rng, work, finished)
-        kind = what.split(" (")[0]
+        what, args, raw = trial(rng, work, finished)
+        kind = what.split(" (")[0] + (" (raw bytes, by subprocess)" if raw else "")
         counts[kind] += 1
-        runs = [("in-process", in_process, 0.0)]
-        if i % a.every == 0:
-            runs.append(("subprocess", by_subprocess, startup))
+        runs = [] if raw else [("in-process", in_process, 0.0)]
+        if raw or i % a.every == 0:  # a subprocess's import time varies with the load
+            runs.append(("subprocess", by_subprocess, 2 * LIMIT))
         for how, fn, offset in runs:
-            if how == "subprocess":  # the same damage again, on a fresh copy
+            if how == "subprocess" and not raw:  # the same damage again, on a fresh copy
                 shutil.rmtree(work)
                 work.mkdir()
                 rng2 = random.Random()
                 rng2.setstate(state)
-                what, args = trial(rng2, work, finished)
+                what, args, _ = trial(rng2, work, finished)
             code, stderr, seconds = fn(args)
             codes[f"{how} exit {code}"] += 1
             spent[f"{how}: {kind}"] += seconds

@@ -93,7 +93,7 @@ class ResultWriter:
         try:
             with atomic_path(self.path) as tmp, h5py.File(tmp, "w") as f:
                 self._write(f)
-        except OSError as err:
+        except (OSError, RuntimeError) as err:  # h5py: RuntimeError when a flush fails
             raise ResultError(f"{self.path}: cannot write ({err})") from None
         self._last_flush = now
 
