@@ -290,6 +290,8 @@ def in_process(args: list) -> tuple[int | str, str, float]:
 
 
 def by_subprocess(args: list) -> tuple[int | str, str, float]:
+    if any("\0" in str(a) for a in args):  # cannot be an argument of a process
+        return in_process(args)
     env = {**os.environ, "PYTHONPATH": str(ROOT), "MPLBACKEND": "Agg"}
     env.pop("PHASEFIELD_VESICLE_TRACEBACK", None)
     start = time.monotonic()
@@ -367,12 +369,20 @@ def main() -> None:
                                  "args": [str(x) for x in args], "stderr": stderr[-800:]})
                 print(f"FAIL trial {i} ({how}, {what}): {why}\n{stderr[-800:]}")
         shutil.rmtree(work, ignore_errors=True)
-        if (i + 1) % 500 == 0:
+        if (i + 1) % 250 == 0 or i + 1 == a.trials:  # a report so far, in case of a stop
             print(f"{i + 1} trials, {len(failures)} failures, "
                   f"{time.monotonic() - t0:.0f} s", flush=True)
+            write_report(seed, i + 1, a.every, t0, counts, codes, spent, failures, slowest,
+                         startup)
+    shutil.rmtree(base, ignore_errors=True)
+    print(f"{len(failures)} failures")
+
+
+def write_report(seed, trials, every, t0, counts, codes, spent, failures, slowest,
+                 startup) -> None:
     report = {
-        "machine": machine(), "seed": seed, "trials": a.trials,
-        "subprocess_every": a.every, "seconds": round(time.monotonic() - t0, 1),
+        "machine": machine(), "seed": seed, "trials": trials,
+        "subprocess_every": every, "seconds": round(time.monotonic() - t0, 1),
         "kinds": dict(counts), "exit_codes": dict(codes),
         "seconds_by_kind": {k: round(v, 1) for k, v in spent.items()},
         "failures": failures, "slowest_seconds": round(slowest[0], 2),
@@ -380,9 +390,6 @@ def main() -> None:
     }
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / "fuzz.json").write_text(json.dumps(report, indent=2) + "\n")
-    shutil.rmtree(base, ignore_errors=True)
-    print(json.dumps({k: v for k, v in report.items() if k != "failures"}, indent=2))
-    print(f"{len(failures)} failures")
 
 
 if __name__ == "__main__":
