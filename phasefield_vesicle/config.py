@@ -456,7 +456,7 @@ def _check_value(source: str, name: str, hint: Any, spec: Spec, value: Any) -> A
     elif hint is float:
         if isinstance(value, bool) or not isinstance(value, int | float):
             fail(f"expected a number, got {_brief(value)}")
-        value = float(value) if abs(value) < 1e308 else math.inf
+        value = _as_float(value)
         if not math.isfinite(value):
             fail(f"expected a finite number, got {_brief(value)}")
     elif hint is str:
@@ -467,6 +467,14 @@ def _check_value(source: str, name: str, hint: Any, spec: Spec, value: Any) -> A
     if isinstance(value, int | float) and not spec.admits(value):
         fail(f"got {_brief(value)}")
     return value
+
+
+def _as_float(value: int | float) -> float:
+    """``float(value)``, inf for an integer beyond the float range."""
+    try:
+        return float(value)
+    except OverflowError:
+        return math.inf
 
 
 def _build_section(source: str, section: str, cls: type, data: Any) -> Any:

@@ -142,7 +142,10 @@ def compile_expression(text: str, variables: Iterable[str], source: str = "<expr
             value = node.value
             if isinstance(value, bool) or not isinstance(value, int | float):
                 fail(f"literal {value!r} is not a real number")
-            value = float(value) if abs(value) < 1e308 else math.inf
+            try:
+                value = float(value)
+            except OverflowError:  # an integer literal beyond the float range
+                value = math.inf
             if not math.isfinite(value):
                 fail("non-finite literal")
             return lambda env: value

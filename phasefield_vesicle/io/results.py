@@ -256,8 +256,8 @@ def check_layout(result: Result) -> None:
         raise ResultError(f"{where} (grid cells {_short(cells)})")
     for i, n in enumerate(cells):
         axis = np.asarray(result.grid.get(f"axis_{i}", ()))
-        if axis.shape != (n,) or not np.issubdtype(axis.dtype, np.number):
-            raise ResultError(f"{where} (grid axis_{i} missing or not {n} numbers)")
+        if axis.shape != (n,) or not _finite_numbers(axis):
+            raise ResultError(f"{where} (grid axis_{i} missing or not {n} finite numbers)")
     for k in ("spacing", "box"):
         if k in result.grid and not (_finite_numbers(result.grid[k])
                                      and np.shape(result.grid[k]) == (len(cells),)):
@@ -268,13 +268,19 @@ def check_layout(result: Result) -> None:
         raise ResultError(f"{where} (geometry {_short(result.attrs.get('geometry'))}, "
                           f"fields {_short(result.attrs['fields'])})")
     lengths = {np.shape(v) for v in result.series.values()}
-    if len(lengths) > 1 or any(len(n) != 1 for n in lengths):
-        raise ResultError(f"{where} (series of different lengths or not 1-D)")
+    if len(lengths) > 1 or any(len(n) != 1 for n in lengths) or not all(
+            np.issubdtype(np.asarray(v).dtype, np.number) for v in result.series.values()):
+        raise ResultError(f"{where} (series of different lengths, not 1-D or not numbers)")
+    if result.snapshots is not None and not np.issubdtype(result.snapshots.dtype, np.floating):
+        raise ResultError(f"{where} (snapshot states are not numbers)")
     if len(result.snapshot_t) != len(result.snapshot_step) or (
             result.snapshots is not None and len(result.snapshots) != len(result.snapshot_t)):
         raise ResultError(f"{where} (snapshot times, steps and states differ in number)")
 
 
+#: The series columns a resumed run continues (and reads its last row of).
+SERIES_KEYS = ("step", "t", "dt", "energy", "area", "volume", "tension", "pressure",
+               "rate", "residual", "neck", "rejected")
 #: What ``run --resume`` reads from the checkpoint besides its state.
 RESUME_KEYS = ("t", "step", "dt", "dt_next", "multipliers", "rejected", "stage_multipliers")
 
@@ -347,6 +353,9 @@ def _check_loop_numbers(where: str, c: dict) -> None:
 def _check_against_series(where: str, c: dict, series: dict) -> None:
     """The checkpoint is a row of the stored series: its step is there, with its t, and
     it has one multiplier per constraint (tension, pressure, one per multiplier_ column)."""
+    missing = [k for k in SERIES_KEYS if k not in series]
+    if missing:
+        raise ResultError(f"{where}: the series lacks {', '.join(missing)}")
     steps, times = series.get("step"), series.get("t")
     if steps is None or times is None or len(steps) != len(times):
         raise ResultError(f"{where}: the series of steps and times is missing or torn")
