@@ -154,9 +154,13 @@ def assert_same_end(a: Path, b: Path) -> None:
 
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
-    base = tmp_path_factory.mktemp("signals")
+    return uninterrupted(tmp_path_factory.mktemp("signals"), STEPS)
+
+
+def uninterrupted(base: Path, steps: int) -> tuple[Path, Path, float]:
+    """The scene, its uninterrupted run and the lifetime of that run's process."""
     config = base / "scene.toml"
-    config.write_text(SCENE.format(steps=STEPS))
+    config.write_text(SCENE.format(steps=steps))
     start = time.monotonic()
     proc = subprocess.run([sys.executable, "-m", "phasefield_vesicle", "run", str(config),
                            "--out", str(base / "full"), "--quiet"], capture_output=True,
@@ -185,12 +189,12 @@ def test_signals_inside_writes_and_at_a_random_moment_resume_bit_for_bit(referen
 
 
 @pytest.mark.slow
-def test_signal_campaign(reference, tmp_path):
+def test_signal_campaign(tmp_path):
     """50 SIGINTs and 50 SIGTERMs (PHASEFIELD_VESICLE_SIGNALS per signal), a third of
     them inside a write, the rest at random moments of the process's life (startup
     included); each run resumed to its end and compared bit for bit with the
     uninterrupted run."""
-    config, full, seconds = reference
+    config, full, seconds = uninterrupted(tmp_path, 60)  # most of its life in the loop
     n = int(os.environ.get("PHASEFIELD_VESICLE_SIGNALS", "50"))
     seed = random.SystemRandom().randrange(2**32)
     rng = random.Random(seed)
