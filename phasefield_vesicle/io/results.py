@@ -273,9 +273,13 @@ def check_layout(result: Result) -> None:
         raise ResultError(f"{where} (series of different lengths, not 1-D or not numbers)")
     if result.snapshots is not None and not np.issubdtype(result.snapshots.dtype, np.floating):
         raise ResultError(f"{where} (snapshot states are not numbers)")
-    if len(result.snapshot_t) != len(result.snapshot_step) or (
-            result.snapshots is not None and len(result.snapshots) != len(result.snapshot_t)):
-        raise ResultError(f"{where} (snapshot times, steps and states differ in number)")
+    if not isinstance(result.attrs.get("scene_toml"), str):
+        raise ResultError(f"{where} (the scene text is missing)")
+    shape = (len(result.snapshot_t), len(result.attrs["fields"]), *cells)
+    states = () if result.snapshots is None else result.snapshots.shape
+    if len(result.snapshot_step) != shape[0] or ((states or shape[0]) and states != shape):
+        raise ResultError(f"{where} (snapshot times, steps and states differ in number or "
+                          f"shape; states {states}, expected {shape})")
 
 
 #: The series columns a resumed run continues (and reads its last row of).
