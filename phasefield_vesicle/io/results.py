@@ -277,7 +277,8 @@ def check_layout(result: Result) -> None:
         raise ResultError(f"{where} (the scene text is missing)")
     shape = (len(result.snapshot_t), len(result.attrs["fields"]), *cells)
     states = () if result.snapshots is None else result.snapshots.shape
-    if len(result.snapshot_step) != shape[0] or ((states or shape[0]) and states != shape):
+    if len(result.snapshot_step) != shape[0] or ((states or shape[0]) and states != shape) \
+            or not (_finite_numbers(result.snapshot_t) and _finite_numbers(result.snapshot_step)):
         raise ResultError(f"{where} (snapshot times, steps and states differ in number or "
                           f"shape; states {states}, expected {shape})")
 
