@@ -281,6 +281,9 @@ def check_layout(result: Result) -> None:
             or not (_finite_numbers(result.snapshot_t) and _finite_numbers(result.snapshot_step)):
         raise ResultError(f"{where} (snapshot times, steps and states differ in number or "
                           f"shape; states {states}, expected {shape})")
+    if result.checkpoint is not None:
+        _check_state(f"{result.path}: checkpoint is corrupt", result.checkpoint.get("state"),
+                     shape[1:])
 
 
 #: The series columns a resumed run continues (and reads its last row of).
@@ -305,17 +308,22 @@ def check_resumable(result: Result) -> None:
         raise ResultError(f"{where} is incomplete (missing {', '.join(missing)})")
     _check_loop_numbers(where, c)
     _check_against_series(where, c, result.series)
-    state = np.asarray(c["state"])
     cells = tuple(result.grid.get("cells", ()))
     fields = result.attrs.get("fields")
-    shape = ((len(fields),) if isinstance(fields, list) else state.shape[:1]) + cells
+    state = np.asarray(c["state"])
+    _check_state(f"{where} is corrupt", state,
+                 ((len(fields),) if isinstance(fields, list) else state.shape[:1]) + cells)
+
+
+def _check_state(where: str, state, shape: tuple) -> None:
+    """A stored state: floats of ``shape``, finite, with a membrane (phi changes sign)."""
+    state = np.asarray(state)
     if state.shape != shape or not np.issubdtype(state.dtype, np.floating):
-        raise ResultError(f"{where} is corrupt (state of shape {state.shape}, expected "
-                          f"{shape})")
+        raise ResultError(f"{where} (state of shape {state.shape}, expected {shape})")
     if not np.all(np.isfinite(state)):
-        raise ResultError(f"{where} is corrupt (the state is not finite)")
+        raise ResultError(f"{where} (the state is not finite)")
     if not state[0].min() < 0 < state[0].max():
-        raise ResultError(f"{where} is corrupt (phi does not change sign: no membrane)")
+        raise ResultError(f"{where} (phi does not change sign: no membrane)")
 
 
 #: Checkpoint numbers: (key, integer?, lowest allowed, lowest excluded?); the optional
