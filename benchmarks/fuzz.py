@@ -303,12 +303,16 @@ def by_subprocess(args: list) -> tuple[int | str, str, float]:
         return "timeout", "", time.monotonic() - start
 
 
-def failure(code, stderr: str, seconds: float, startup: float = 0.0) -> str | None:
+def failure(code, stderr: str, seconds: float, startup: float = 0.0,
+            check: bool = False) -> str | None:
+    """Why a trial failed, or None; ``check``: exit 1 is 'a jump condition failed'."""
     errors = [ln for ln in stderr.splitlines() if "error" in ln]
     if not isinstance(code, int):
         return str(code)
-    if code == 1 or "internal error" in stderr:
+    if "internal error" in stderr or (code == 1 and not check):
         return "internal error"
+    if code == 1:
+        return None
     if "Traceback" in stderr or "Exception ignored" in stderr:
         return "traceback"
     if code not in (0, 2, 3) and not stderr.startswith("usage"):
@@ -364,7 +368,7 @@ def main() -> None:
             codes[f"{how} exit {code}"] += 1
             spent[f"{how}: {kind}"] += seconds
             slowest = max(slowest, (seconds - offset, f"{how}: {what}"))
-            if (why := failure(code, stderr, seconds, offset)) is not None:
+            if (why := failure(code, stderr, seconds, offset, args[0] == "check")) is not None:
                 failures.append({"trial": i, "how": how, "what": what, "why": why,
                                  "args": [str(x) for x in args], "stderr": stderr[-800:]})
                 print(f"FAIL trial {i} ({how}, {what}): {why}\n{stderr[-800:]}")

@@ -370,8 +370,8 @@ def _check_against_series(where: str, c: dict, series: dict) -> None:
     if missing:
         raise ResultError(f"{where}: the series lacks {', '.join(missing)}")
     steps, times = series.get("step"), series.get("t")
-    if steps is None or times is None or len(steps) != len(times):
-        raise ResultError(f"{where}: the series of steps and times is missing or torn")
+    if len(steps) != len(times) or not (_finite_numbers(steps) and _finite_numbers(times)):
+        raise ResultError(f"{where}: the series of steps and times is torn or not finite")
     rows = np.flatnonzero(np.asarray(steps) == c["step"])
     if not len(rows):
         last = int(np.max(steps)) if len(steps) else "none"
