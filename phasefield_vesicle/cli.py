@@ -2,34 +2,77 @@
 snapshot, sweep} ...``.
 
 Errors in the input (config, arguments, result files) print one line and exit 2; a run
-that fails (blow-up, repeated rejection) exits 3 and keeps its last checkpoint; Ctrl-C
-exits 130 after saving. Nothing prints a traceback: an operating-system error (a path
-that cannot be read or written) is one line and exit 2, an unexpected internal error
-one line and exit 1 (set ``PHASEFIELD_VESICLE_TRACEBACK=1`` to see the traceback).
+that fails (blow-up, repeated rejection) exits 3 and keeps its last checkpoint; SIGINT
+(Ctrl-C) and SIGTERM end a run between steps with its checkpoint and summary written,
+one line naming ``--resume`` and exit 130 / 143. Nothing prints a traceback: an
+operating-system error (a path that cannot be read or written) is one line and exit 2,
+an unexpected internal error one line and exit 1 (set ``PHASEFIELD_VESICLE_TRACEBACK=1``
+to see the traceback).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
+import re
+import signal
 import sys
 import time
+import warnings
 from pathlib import Path
 
+import numpy as np
+
 from .config import builtin_config, load_scene, scene_path, shipped_scenes
-from .errors import UsageError, VesicleError
+from .errors import Interrupted, UsageError, VesicleError, printable
 from .io.layout import MESH_FORMATS
+from .signals import signals_raise
 
 PROG = "phasefield-vesicle"
 
 
+def default_run_dir(name: str) -> Path:
+    """``runs/<name>`` with the scene name made a single safe path component: every
+    character but letters, digits, ``.``, ``_`` and ``-`` becomes ``_`` and leading dots
+    are dropped, so no separator, ``..``, absolute path or empty name leaves ``runs/``."""
+    safe = re.sub(r"[^\w.-]", "_", name, flags=re.ASCII).lstrip(".")[:100]
+    if not safe.strip("_"):
+        raise UsageError(f"the scene name {name!r} gives no directory name; give --out DIR")
+    return Path("runs") / safe
+
+
 def _scene(args):
-    config = scene_path(args.config) if args.config else builtin_config("default")
+    config = builtin_config("default") if args.config is None else scene_path(args.config)
     return load_scene(config, args.set or ())
 
 
 def cmd_run(args) -> int:
+    try:
+        return _run(args)
+    except (Interrupted, KeyboardInterrupt) as err:  # outside the time loop
+        if getattr(err, "detailed", False):
+            raise
+        out = args.resume or args.out
+        signum = getattr(err, "signum", signal.SIGINT)
+        raise Interrupted(signum, f"interrupted by {signal.Signals(signum).name}: "
+                          f"{_left_in(Path(out) if out else None)}") from None
+
+
+def _left_in(directory: Path | None) -> str:
+    """What a run interrupted outside its time loop leaves, and what to do next."""
+    reason = None
+    with contextlib.suppress(OSError, ValueError, AttributeError, TypeError):
+        reason = json.loads((directory / "summary.json").read_text()).get("stop_reason")
+    if isinstance(reason, str) and not reason.startswith(("failed", "interrupted")):
+        return f"the result in {directory} is complete ({reason})"
+    if directory is not None and (directory / "result.h5").exists():
+        return f"resume with '{PROG} run --resume {directory}'"
+    return "nothing was recorded; run it again"
+
+
+def _run(args) -> int:
     from .run import resume_run, run
 
     if args.resume:
@@ -44,7 +87,7 @@ def cmd_run(args) -> int:
                                         overrides=args.set or ())))
         return 0
     scene = _scene(args)
-    out = Path(args.out) if args.out else Path("runs") / scene.name
+    out = Path(args.out) if args.out else default_run_dir(scene.name)
     print(f"{PROG}: running scene '{scene.name}' ({scene.scene.model}, "
           f"{scene.scene.geometry}) -> {out}", file=sys.stderr)
     summary = run(scene, out, progress=False if args.quiet else None,
@@ -104,7 +147,7 @@ def cmd_movie(args) -> int:
         if scene.scene.model == "sharp":
             raise UsageError(f"{source}: a sharp-model scene has no time series of fields; "
                              "movies are made from phase-field scenes")
-        source = Path(args.run_dir) if args.run_dir else Path("runs") / scene.name
+        source = Path(args.run_dir) if args.run_dir else default_run_dir(scene.name)
         print(f"{PROG}: running scene '{scene.name}' -> {source}", file=sys.stderr)
         run(scene, source, progress=False if args.quiet else None, overwrite=args.overwrite)
     elif args.set or args.run_dir or args.overwrite:
@@ -345,12 +388,28 @@ def _version() -> str:
     return __version__
 
 
+def _check_arguments(args: argparse.Namespace) -> None:
+    """Paths and overrides are text: a NUL character (possible in-process) is refused."""
+    for name, value in vars(args).items():
+        for v in value if isinstance(value, list) else [value]:
+            if isinstance(v, str) and "\0" in v:
+                raise UsageError(f"argument {name}: contains a NUL character")
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
-        return args.func(args)
+        _check_arguments(args)
+        with warnings.catch_warnings(), np.errstate(all="ignore"), signals_raise():
+            # a result is checked for NaN and inf: numpy's warnings would only precede
+            # the one error line
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return args.func(args)
+    except Interrupted as err:
+        print(f"{PROG}: {printable(str(err))}", file=sys.stderr)
+        return err.exit_code
     except VesicleError as err:
-        print(f"{PROG}: error: {err}", file=sys.stderr)
+        print(f"{PROG}: error: {printable(str(err))}", file=sys.stderr)
         return err.exit_code
     except BrokenPipeError:  # the reader went away (``info DIR | head``): nothing to say
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
@@ -361,7 +420,7 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     except OSError as err:  # a path the command was given cannot be read or written
         where = f"{err.filename}: " if err.filename else ""
-        print(f"{PROG}: error: {where}{err.strerror or err}", file=sys.stderr)
+        print(f"{PROG}: error: {printable(f'{where}{err.strerror or err}')}", file=sys.stderr)
         return 2
     except MemoryError:
         print(f"{PROG}: error: out of memory (reduce grid.cells)", file=sys.stderr)

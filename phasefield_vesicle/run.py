@@ -2,13 +2,19 @@
 
 A run advances the scene's gradient flow until a stop rule fires:
 
-* ``steady state``: the relative dissipation rate ||G_proj||^2 / max(|E|, 1) of the
+* ``steady state``: the relative dissipation rate ||G_proj||^2 / E_scale of the
   constrained flow (dynamics/imex.py: ``equilibrium_multipliers``) is below the scene's
-  ``tolerance`` for three accepted steps in a row — the same measure for every stepper;
+  ``tolerance`` for three accepted steps in a row — the same measure for every stepper.
+  E_scale = k_max max(|E|, 4 pi k_max) (:func:`relative_rate`): relative to the energy,
+  never to less than the 4 pi k of a sphere of the stiffest phase, in the scene's own
+  time unit, so that it cannot vanish with k (max(|E|, 1) made k = 1e-300 "converged"
+  at once);
 * ``t_end``, ``max_steps`` or ``wall_limit`` (wall-clock seconds, over all resumes) reached
   (``resume_run`` continues such a run with new stop rules);
-* ``interrupted`` (Ctrl-C) or ``failed`` (repeated rejection, NaN): the last good state
-  is kept as the checkpoint and the run exits non-zero.
+* ``interrupted (SIGINT)`` / ``(SIGTERM)`` or ``failed`` (repeated rejection, NaN): the
+  last good state is kept as the checkpoint and the run exits non-zero. A signal is
+  acted on between steps, never inside a write (signals.py); the interrupted run's
+  resume reaches the uninterrupted end state bit for bit.
 """
 
 from __future__ import annotations
@@ -22,12 +28,14 @@ from pathlib import Path
 
 import numpy as np
 
+from . import signals
+from .analysis.topology import Topology, topology
 from .config import Scene, scene_to_dict
 from .dynamics import TABLEAUX, DtController, IMEXStepper, equilibrium_multipliers
-from .errors import RunFailed
+from .errors import Interrupted, RunFailed
 from .io.results import Result, ResultWriter
 from .model import Evaluation
-from .scene import Setup, build
+from .scene import Setup, build, stiffness
 
 
 class Progress:
@@ -83,6 +91,21 @@ class Progress:
             self.stream.flush()
 
 
+def relative_rate(setup: Setup, ev: Evaluation) -> tuple[np.ndarray, float, float]:
+    """Multipliers, relative dissipation rate and residual of a state.
+
+    rate = ||G_proj||^2 / (k_max max(|E|, 4 pi k_max)): the dissipation dE/dt =
+    -||G_proj||^2 of the constrained flow relative to the energy, but never to less than
+    the bending energy 4 pi k of a sphere (W = k (H - C)^2, eq. 12), per unit of the
+    scene's own relaxation time R0^3 / (M k_max). Both scales are the scene's stiffness,
+    so the rate cannot vanish with it: it is the same for every k (k = 1: the rate of
+    dE/dt / max(|E|, 4 pi) in tau).
+    """
+    k = stiffness(setup.scene)
+    mu, dissipation, residual = equilibrium_multipliers(setup.model, ev, unit=k)
+    return mu, dissipation / max(abs(ev.energy) / k, 4.0 * math.pi), residual
+
+
 @dataclass
 class Recorder:
     """Series, snapshots, checkpoints and stop rules of one run."""
@@ -98,6 +121,8 @@ class Recorder:
     _last_checkpoint: float = field(default_factory=time.monotonic)
     events: list[dict] = field(default_factory=list)
     pinched: bool = False
+    topology: Topology | None = None
+    topology_changed: bool = False
 
     def restore(self, checkpoint: dict) -> None:
         """Continue the counters of an interrupted run."""
@@ -105,6 +130,8 @@ class Recorder:
         self.drift = float(checkpoint.get("drift", 0.0))
         self.events = json.loads(checkpoint.get("events", "[]"))
         self.pinched = any(e["event"] == "pinch-off" for e in self.events)
+        self.topology_changed = any(e["event"] == "topology" for e in self.events)
+        self.topology = topology(self.setup.grid, np.asarray(checkpoint["state"])[0])
         self.progress.start -= float(checkpoint.get("elapsed", 0.0))
 
     def record(self, step: int, t: float, dt: float, state: np.ndarray, ev: Evaluation,
@@ -121,8 +148,9 @@ class Recorder:
                 f"{wall.max():.2f} there): enlarge grid.box"
             )
         neck = self._watch_neck(step, t, state)
-        mu, dissipation, residual = equilibrium_multipliers(model, ev)
-        rate = dissipation / max(abs(ev.energy), 1.0)
+        if self.setup.grid.geometry == "axisymmetric" or step % scene.output.every == 0:
+            self._watch_topology(step, t, state)
+        mu, rate, residual = relative_rate(self.setup, ev)
         rel = np.abs(ev.constraints - model.targets) / model.scales
         self.drift = max(self.drift, float(rel.max()))
         values = {c.name: v for c, v in zip(model.constraints, ev.constraints, strict=True)}
@@ -170,6 +198,17 @@ class Recorder:
                                 "neck_radius": neck, "threshold": threshold})
         return neck
 
+    def _watch_topology(self, step: int, t: float, state: np.ndarray) -> None:
+        """Record a topology event when the pieces, Euler characteristic or axis
+        crossings of phi = 0 change (analysis/topology.py); every step on the
+        cylindrical grid (1 ms), at snapshots and the end in 3D (20-50 ms at 48^3-64^3)."""
+        now = topology(self.setup.grid, state[0])
+        if self.topology is not None and now != self.topology:
+            self.topology_changed = True
+            self.events.append({"event": "topology", "step": step, "t": t,
+                                "before": self.topology.as_dict(), "after": now.as_dict()})
+        self.topology = now
+
     def _checkpoint(self) -> None:
         last = self.last
         loop = last["loop"]
@@ -188,8 +227,11 @@ class Recorder:
         d, phases = self.setup.scene.dynamics, self.setup.scene.phases
         if self.pinched and (phases is None or phases.on_pinch == "stop"):
             return "pinch-off"
+        if self.topology_changed and d.on_topology == "stop":
+            return "topology change"
         if self.steady >= 3:
-            return "steady state"
+            return "steady state after a topology change" if self.topology_changed \
+                else "steady state"
         if t >= d.t_end:
             return "t_end"
         if step >= d.max_steps:
@@ -198,16 +240,21 @@ class Recorder:
             return "wall_limit"
         return None
 
-    def finish(self, reason: str, wall: float, extra: dict) -> dict:
-        """Final snapshot, checkpoint and summary; returns the summary."""
+    def finish(self, reason: str, wall: float, extra: dict, snapshot: bool = True) -> dict:
+        """Final snapshot (unless not ``snapshot``: an interrupted run's resume adds the
+        snapshots an uninterrupted run has), checkpoint and summary; returns the summary."""
         self.progress.update(self.last["step"], self.last["t"], self.last["row"]["energy"],
                              self.last_rate, force=True)
         self.progress.close()
+        if self.last["step"] % self.setup.scene.output.every:  # 3D: the end state too
+            self._watch_topology(self.last["step"], self.last["t"], self.last["state"])
+            if self.topology_changed and reason == "steady state":
+                reason = "steady state after a topology change"
         extra = {**extra, "events": self.events}
         summary = make_summary(self.setup, self.last, reason, wall, self.drift, extra)
         if self.writer is not None:
             steps = self.writer.snapshots
-            if not steps or steps[-1][0] != self.last["step"]:
+            if snapshot and (not steps or steps[-1][0] != self.last["step"]):
                 self.writer.add_snapshot(self.last["step"], self.last["t"], self.last["state"])
             self._checkpoint()
             self.writer.flush(force=True)
@@ -385,26 +432,48 @@ def run(scene: Scene, out_dir: str | Path | None = None, progress: bool | None =
     else:
         driver = run_imex
     try:
-        summary = _drive(driver, setup, rec, start)
+        summary = _drive(driver, setup, rec, start, out_dir)
     finally:
         if writer is not None:
             writer.close()  # the directory lock
     return (summary, rec.last["state"]) if return_state else summary
 
 
-def _drive(driver, setup: Setup, rec: Recorder, start: dict | None) -> dict:
-    """Run the loop; a failed or interrupted run still stores its last state."""
-    try:
-        reason, extra = driver(setup, rec, start)
-    except RunFailed as err:
-        if rec.last:
-            rec.finish(f"failed: {err}", rec.progress.elapsed(), {})
-        raise
-    except KeyboardInterrupt:
-        if rec.last:
-            rec.finish("interrupted", rec.progress.elapsed(), {})
-        raise
-    return rec.finish(reason, rec.progress.elapsed(), extra)
+def _drive(driver, setup: Setup, rec: Recorder, start: dict | None, out_dir) -> dict:
+    """Run the loop; a failed or interrupted run still stores its last state. SIGINT and
+    SIGTERM are acted on between steps, never inside a write (signals.py)."""
+    with signals.stop_requests():
+        try:
+            reason, extra = driver(setup, rec, start)
+        except RunFailed as err:
+            if rec.last:
+                rec.finish(f"failed: {err}", rec.progress.elapsed(), {})
+            raise
+        except Interrupted as err:
+            if rec.last:
+                rec.finish(f"interrupted ({err.name})", rec.progress.elapsed(), {},
+                           snapshot=False)
+            raise _interrupted(err, rec, out_dir) from None
+        except KeyboardInterrupt:  # raised by a caller's own handler: the same, re-raised
+            if rec.last:
+                rec.finish("interrupted (SIGINT)", rec.progress.elapsed(), {}, snapshot=False)
+            raise
+        summary = rec.finish(reason, rec.progress.elapsed(), extra)
+        try:
+            signals.check()  # a signal while the run was finishing: report it all the same
+        except Interrupted as err:
+            raise Interrupted(err.signum, f"{err.name} arrived as the run finished: the "
+                              f"result in {out_dir} is complete ({reason})") from None
+    return summary
+
+
+def _interrupted(err: Interrupted, rec: Recorder, out_dir) -> Interrupted:
+    """The one line of an interrupted run: where it stopped and how to resume."""
+    if not rec.last or out_dir is None:
+        return err
+    return Interrupted(err.signum, f"interrupted by {err.name} at step "
+                       f"{rec.last['step']} (t = {rec.last['t']:.6g}); the last checkpoint "
+                       f"is kept: resume with 'phasefield-vesicle run --resume {out_dir}'")
 
 
 def _run_sharp(scene: Scene, out_dir: str | Path | None, return_state: bool,
@@ -509,6 +578,7 @@ def run_imex(setup: Setup, rec: Recorder, start: dict | None = None) -> tuple[st
                                                         rec.writer.series.items()}
                     if rec.writer else {}, "loop": loop(), "rejected": ctrl.total_rejections}
     while (reason := rec.stop_reason(t, step)) is None:
+        signals.check()
         dt = ctrl.dt
         res = stepper.step(x, ev, dt)
         if not res.ok:
@@ -523,4 +593,4 @@ def run_imex(setup: Setup, rec: Recorder, start: dict | None = None) -> tuple[st
                     "scheme": d.scheme}
 
 
-__all__ = ["Progress", "Recorder", "run", "run_imex"]
+__all__ = ["Progress", "Recorder", "relative_rate", "run", "run_imex"]

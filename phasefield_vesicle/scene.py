@@ -198,6 +198,11 @@ def spontaneous_curvature(scene: Scene, arc: np.ndarray, rho: np.ndarray, z: np.
     if not np.all(np.isfinite(values)):
         raise ConfigError(scene.source, "membrane.spontaneous_curvature_profile",
                           "evaluates to NaN or inf somewhere on the grid")
+    spec = type(m).__dataclass_fields__["spontaneous_curvature"].metadata["spec"]
+    if not (spec.admits(values.min()) and spec.admits(values.max())):
+        raise ConfigError(scene.source, "membrane.spontaneous_curvature_profile",
+                          f"takes values in [{values.min():.4g}, {values.max():.4g}] on the "
+                          f"grid; allowed: {spec.describe()}, as for spontaneous_curvature")
     return values
 
 
@@ -382,3 +387,10 @@ def spheroid_of_height(height: float) -> str:
     q = brentq(mismatch, 0.05, 20.0, xtol=1e-6)
     kind = "oblate" if q < 1 else "prolate"
     return f"membrane.initial = '{kind}', aspect_ratio = {q:.5f}"
+
+
+def stiffness(scene: Scene) -> float:
+    """k_max, the largest bending modulus of the scene (of the membrane or its phases)."""
+    if scene.phases is not None:
+        return max(scene.phases.bending_modulus)
+    return scene.membrane.bending_modulus

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import time
 from collections.abc import Sequence
@@ -30,6 +31,7 @@ import numpy as np
 from ..errors import ResultError
 from . import xdmf
 from .atomic import atomic_path, write_json
+from .files import is_regular_file
 from .layout import (
     AXES,
     COORDINATES,
@@ -162,7 +164,7 @@ class ResultWriter:
     def _guard(self, write, *args) -> None:
         try:
             write(*args)
-        except OSError as err:
+        except (OSError, RuntimeError) as err:  # h5py: RuntimeError when a flush fails
             raise ResultError(f"{self.out_dir}: cannot write ({err})") from None
 
     def _remove_old_result(self) -> None:
@@ -387,6 +389,9 @@ def load_result(directory: str | Path) -> Result:
         raise ResultError(f"{directory}: no such result directory")
     if not path.exists():
         raise ResultError(f"{path}: missing (did the run start?)")
+    for p in (path, directory / "summary.json"):
+        if p.exists() and not is_regular_file(p):
+            raise ResultError(f"{p}: not a regular file (a FIFO, device or directory)")
     try:
         with h5py.File(path, "r") as f:
             fmt = py_value(f.attrs.get("format"))
@@ -398,16 +403,18 @@ def load_result(directory: str | Path) -> Result:
                 raise ResultError(f"{path}: format {fmt!r} is not one this version reads "
                                   f"({FORMAT}, {', '.join(LEGACY_FORMATS)}); update "
                                   "phasefield-vesicle to read it")
-    except (OSError, KeyError, ValueError, TypeError) as err:
+    except (OSError, KeyError, ValueError, RuntimeError, TypeError, AttributeError) as err:
         raise ResultError(f"{path}: unreadable or corrupt ({err})") from None
-    return Result(path, summary=_read_summary(directory), **parts)
+    result = Result(path, summary=_read_summary(directory), **parts)
+    check_layout(result)
+    return result
 
 
 def _read_index(f: h5py.File, path: Path) -> dict:
     def corrupt(part: str):
         raise ResultError(f"{path}: corrupt ({part})")
 
-    attrs = {k: py_value(v) for k, v in f.attrs.items()}
+    attrs = _attributes(f)
     for key in ("model", "geometry", "fields"):
         if key not in attrs:
             corrupt(f"root attribute {key!r} missing")
@@ -467,6 +474,76 @@ def _read_summary(directory: Path) -> dict:
     return summary
 
 
+#: More attributes than any writer sets: a count beyond it is a damaged file (whose
+#: iteration HDF5 may take minutes over).
+MAX_ATTRIBUTES = 256
+
+
+def _attributes(obj) -> dict:
+    """The attributes of an HDF5 object as Python values, at most MAX_ATTRIBUTES."""
+    names = []
+    for name in obj.attrs:
+        names.append(name)
+        size = math.prod(obj.attrs.get_id(name).shape or ())
+        if len(names) > MAX_ATTRIBUTES or size > 10**6:
+            raise ValueError(f"more than {MAX_ATTRIBUTES} attributes, or one of {size} "
+                             f"values, on {obj.name}")
+    return {k: py_value(obj.attrs[k]) for k in names}
+
+
+def check_layout(result: Result) -> None:
+    """Raise :class:`ResultError` unless a phase-field result has what every reader
+    takes for granted: its grid's cells and axes, snapshot times and steps of one
+    length, and a summary whose stop reason is text."""
+    where = f"{result.path}: corrupt"
+    reason = result.summary.get("stop_reason", "")
+    if not isinstance(reason, str):
+        raise ResultError(f"{result.path.parent / 'summary.json'}: corrupt (stop_reason "
+                          f"{_short(reason)} is not text)")
+    if "fields" not in result.attrs:  # not a phase-field result (e.g. the sharp model)
+        return
+    cells = result.grid.get("cells")
+    if not (isinstance(cells, list) and len(cells) in (2, 3)
+            and all(isinstance(c, int) and c > 0 for c in cells)):
+        raise ResultError(f"{where} (grid cells {_short(cells)})")
+    for i, n in enumerate(cells):
+        axis = np.asarray(result.grid.get(f"axis_{i}", ()))
+        if axis.shape != (n,) or not _finite_numbers(axis):
+            raise ResultError(f"{where} (grid axis_{i} missing or not {n} finite numbers)")
+    for k in ("spacing", "box"):
+        if k in result.grid and not (_finite_numbers(result.grid[k])
+                                     and np.shape(result.grid[k]) == (len(cells),)):
+            raise ResultError(f"{where} (grid {k} {_short(result.grid[k])})")
+    if result.attrs.get("geometry") not in ("axisymmetric", "3d") or not (
+            isinstance(result.attrs["fields"], list)
+            and all(isinstance(f, str) for f in result.attrs["fields"])):
+        raise ResultError(f"{where} (geometry {_short(result.attrs.get('geometry'))}, "
+                          f"fields {_short(result.attrs['fields'])})")
+    lengths = {np.shape(v) for v in result.series.values()}
+    if len(lengths) > 1 or any(len(n) != 1 for n in lengths) or not all(
+            np.issubdtype(np.asarray(v).dtype, np.number) for v in result.series.values()):
+        raise ResultError(f"{where} (series of different lengths, not 1-D or not numbers)")
+    lazy = isinstance(result.snapshots, Snapshots)  # format 2: each file read when used
+    if result.snapshots is not None and not lazy and not np.issubdtype(
+            result.snapshots.dtype, np.floating):
+        raise ResultError(f"{where} (snapshot states are not numbers)")
+    if not isinstance(result.attrs.get("scene_toml"), str):
+        raise ResultError(f"{where} (the scene text is missing)")
+    shape = (len(result.snapshot_t), len(result.attrs["fields"]), *cells)
+    states = () if result.snapshots is None else (
+        (len(result.snapshots), *shape[1:]) if lazy else result.snapshots.shape)
+    if len(result.snapshot_step) != shape[0] or ((states or shape[0]) and states != shape) \
+            or not (_finite_numbers(result.snapshot_t) and _finite_numbers(result.snapshot_step)):
+        raise ResultError(f"{where} (snapshot times, steps and states differ in number or "
+                          f"shape; states {states}, expected {shape})")
+    if result.checkpoint is not None:
+        _check_state(f"{result.path}: checkpoint is corrupt", result.checkpoint.get("state"),
+                     shape[1:])
+
+
+#: The series columns a resumed run continues (and reads its last row of).
+SERIES_KEYS = ("step", "t", "dt", "energy", "area", "volume", "tension", "pressure",
+               "rate", "residual", "neck", "rejected")
 #: What ``run --resume`` reads from the checkpoint besides its state.
 RESUME_KEYS = ("t", "step", "dt", "dt_next", "multipliers", "rejected", "stage_multipliers")
 
@@ -484,17 +561,96 @@ def check_resumable(result: Result) -> None:
     missing = [k for k in RESUME_KEYS if k not in c]
     if missing:
         raise ResultError(f"{where} is incomplete (missing {', '.join(missing)})")
-    for k in ("t", "step", "dt", "dt_next", "rejected"):
-        v = c[k]
-        if isinstance(v, bool) or not isinstance(v, int | float) or not np.isfinite(v):
-            raise ResultError(f"{where} is corrupt ({k} = {v!r})")
-    state = np.asarray(c["state"])
+    _check_loop_numbers(where, c)
+    _check_against_series(where, c, result.series)
     cells = tuple(result.grid.get("cells", ()))
     fields = result.attrs.get("fields")
-    shape = ((len(fields),) if isinstance(fields, list) else state.shape[:1]) + cells
+    state = np.asarray(c["state"])
+    _check_state(f"{where} is corrupt", state,
+                 ((len(fields),) if isinstance(fields, list) else state.shape[:1]) + cells)
+
+
+def _check_state(where: str, state, shape: tuple) -> None:
+    """A stored state: floats of ``shape``, finite, with a membrane (phi changes sign)."""
+    state = np.asarray(state)
     if state.shape != shape or not np.issubdtype(state.dtype, np.floating):
-        raise ResultError(f"{where} is corrupt (state of shape {state.shape}, expected "
-                          f"{shape})")
+        raise ResultError(f"{where} (state of shape {state.shape}, expected {shape})")
     if not np.all(np.isfinite(state)):
-        raise ResultError(f"{where} is corrupt (the state is not finite)")
+        raise ResultError(f"{where} (the state is not finite)")
+    if not state[0].min() < 0 < state[0].max():
+        raise ResultError(f"{where} (phi does not change sign: no membrane)")
+
+
+#: Checkpoint numbers: (key, integer?, lowest allowed, lowest excluded?); the optional
+#: ones (older checkpoints may lack them) are checked only when present.
+_LOOP_NUMBERS = (("step", True, 0, False), ("rejected", True, 0, False),
+                 ("t", False, 0.0, False), ("dt", False, 0.0, False),
+                 ("dt_next", False, 0.0, True))
+_OPTIONAL_NUMBERS = (("steady", True, 0, False), ("drift", False, 0.0, False),
+                     ("elapsed", False, 0.0, False))
+
+
+def _check_loop_numbers(where: str, c: dict) -> None:
+    """Types and ranges of the checkpoint's loop quantities, its multipliers (finite
+    numbers) and events (a JSON list of objects with an "event" name)."""
+    for k, integer, low, low_open in _LOOP_NUMBERS + _OPTIONAL_NUMBERS:
+        if k not in c:
+            continue
+        v = c[k]
+        kind = int if integer else int | float
+        if isinstance(v, bool) or not isinstance(v, kind) or not np.isfinite(v):
+            raise ResultError(f"{where} is corrupt ({k} = {v!r}; expected a finite "
+                              f"{'integer' if integer else 'number'})")
+        if v < low or (low_open and v == low):
+            bound = f"> {low}" if low_open else f">= {low}"
+            raise ResultError(f"{where} is corrupt ({k} = {v!r}; allowed {bound})")
+    for k in ("multipliers", "stage_multipliers", "multiplier_rates"):
+        if k in c and not _finite_numbers(c[k]):
+            raise ResultError(f"{where} is corrupt ({k} = {_short(c[k])}; expected finite "
+                              "numbers)")
+    try:
+        events = json.loads(c.get("events", "[]"))
+    except (TypeError, ValueError, RecursionError):
+        events = None
+    if not isinstance(events, list) or not all(
+            isinstance(e, dict) and isinstance(e.get("event"), str) for e in events):
+        raise ResultError(f"{where} is corrupt (events = {_short(c.get('events'))}; "
+                          'expected a JSON list of {"event": NAME, ...} objects)')
+
+
+def _check_against_series(where: str, c: dict, series: dict) -> None:
+    """The checkpoint is a row of the stored series: its step is there, with its t, and
+    it has one multiplier per constraint (tension, pressure, one per multiplier_ column)."""
+    missing = [k for k in SERIES_KEYS if k not in series]
+    if missing:
+        raise ResultError(f"{where}: the series lacks {', '.join(missing)}")
+    steps, times = series.get("step"), series.get("t")
+    if len(steps) != len(times) or not (_finite_numbers(steps) and _finite_numbers(times)):
+        raise ResultError(f"{where}: the series of steps and times is torn or not finite")
+    rows = np.flatnonzero(np.asarray(steps) == c["step"])
+    if not len(rows):
+        last = int(np.max(steps)) if len(steps) else "none"
+        raise ResultError(f"{where} is corrupt (step = {c['step']}, but the series ends "
+                          f"at step {last})")
+    t = float(np.asarray(times)[rows[-1]])
+    if not np.isclose(t, c["t"], rtol=1e-12, atol=0.0):
+        raise ResultError(f"{where} is corrupt (t = {c['t']!r}, but the series has t = "
+                          f"{t!r} at step {c['step']})")
+    count = 2 + sum(k.startswith("multiplier_") for k in series)
+    if np.size(c["multipliers"]) != count:
+        raise ResultError(f"{where} is corrupt ({np.size(c['multipliers'])} multipliers, "
+                          f"expected {count}, one per constraint)")
+
+
+def _finite_numbers(value) -> bool:
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        return False
+    return bool(np.all(np.isfinite(a)))
+
+
+def _short(value, n: int = 60) -> str:
+    text = repr(value)
+    return text if len(text) <= n else text[: n - 4] + "...'"
 

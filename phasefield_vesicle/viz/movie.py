@@ -37,6 +37,7 @@ from matplotlib.colors import LightSource, Normalize
 
 from ..errors import ResultError, UsageError
 from ..io.results import Result, load_result
+from .plots import plain
 from .substrate import draw_plane_2d, draw_plane_3d, substrate_plane
 
 FORMATS = (".mp4", ".gif")
@@ -168,7 +169,7 @@ class MovieFigure:
                  size: tuple[float, float]):
         self.result, self.frames, self.two_phase = result, frames, two_phase
         self.geometry = result.attrs.get("geometry", "axisymmetric")
-        self.title = str(result.summary.get("scene") or _scene_name(result))
+        self.title = plain(result.summary.get("scene") or _scene_name(result))
         if two_phase:
             self.cmap, self.norm = plt.get_cmap(COMPOSITION_CMAP), Normalize(-1.0, 1.0)
             self.label = "composition u (A = +1, B = -1)"
