@@ -40,7 +40,8 @@ def test_fixed_pressure_frees_the_volume(scene_factory, tmp_path):
     volume = np.asarray(load_result(tmp_path).series["volume"])
     assert summary["pressure"] == 2.0
     assert volume[-1] > volume[0] + 1e-3  # a positive pressure inflates
-    assert summary["energy_parts"]["pressure"] == pytest.approx(-2.0 * volume[-1], rel=1e-12)
+    pressure_work = summary["energy_parts_diffuse"]["pressure"]
+    assert pressure_work == pytest.approx(-2.0 * volume[-1], rel=1e-12)
     assert "volume" in summary and summary["reduced_volume"] > 0.9
 
 

@@ -144,7 +144,19 @@ def _value(v) -> str:
 
 
 def _cells(scene) -> int:
-    return math.prod(scene.grid.cells)
+    """Cells of the scene's grid: given, or derived from its box and widths."""
+    if scene.grid.cells is not None:
+        return math.prod(scene.grid.cells)
+    from phasefield_vesicle.errors import ConfigError
+    from phasefield_vesicle.scene import grid_layout
+    from phasefield_vesicle.shapes import initial_meridian
+
+    m = scene.membrane
+    try:
+        meridian = initial_meridian(m.initial, m.reduced_volume, m.aspect_ratio)[0]
+        return math.prod(grid_layout(scene, meridian, memory=False)[0])
+    except ConfigError:
+        return 0  # build raises the same ConfigError, which the test accepts
 
 
 SETTINGS = settings(max_examples=150, deadline=None,

@@ -45,7 +45,8 @@ def test_shipped_scenes_by_name_and_version(tmp_path, monkeypatch, capsys):
     assert "sharp-closed-prolate" in capsys.readouterr().out
     assert cli.main(["plan", "no_such_scene"]) == 2
     err = capsys.readouterr().err
-    assert "no such shipped config; shipped: budding" in err and len(err.splitlines()) == 1
+    assert "no such shipped config; shipped: adhesion" in err and "budding" in err
+    assert len(err.splitlines()) == 1
     import phasefield_vesicle as pv
 
     assert pv.load_scene("budding").name == pv.load_scene(
