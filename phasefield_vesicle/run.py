@@ -39,8 +39,15 @@ from .scene import Setup, build, stiffness
 
 
 class Progress:
-    """One status line on stderr with an ETA from t / t_end or the decay of the rate:
-    rewritten in place on a terminal, one line every ``log_interval`` s into a file."""
+    """One status line on stderr, rewritten in place on a terminal, one line every
+    ``log_interval`` s into a file. The percentage is the larger of t / t_end and the
+    log-rate progress (never receding); the ETA extrapolates what the recent records
+    predict: the wall time for log(rate) to reach log(tolerance) at its recent rate of
+    fall, or for t to reach t_end at its recent pace, whichever comes first ("--" while
+    neither falls towards its limit)."""
+
+    #: records (wall time, t, log rate) the ETA extrapolates from
+    WINDOW = 6
 
     def __init__(self, enabled: bool, t_end: float, tolerance: float, stream=sys.stderr,
                  log_interval: float = 10.0):
@@ -52,6 +59,7 @@ class Progress:
         self.first_rate: float | None = None
         self._last = 0.0
         self._frac = 0.0
+        self._recent: list[tuple[float, float, float]] = []
 
     def elapsed(self) -> float:
         return time.monotonic() - self.start
@@ -68,16 +76,41 @@ class Progress:
         self._frac = min(max(self._frac, by_time, by_rate), 1.0)
         return self._frac
 
+    def sample(self, t: float, rate: float) -> None:
+        """Keep the last WINDOW records for the ETA."""
+        if rate > 0 and math.isfinite(rate):
+            self._recent = [*self._recent[-(self.WINDOW - 1):],
+                            (self.elapsed(), t, math.log(rate))]
+
+    def eta(self, t: float) -> float | None:
+        """Seconds left as the recent records predict (class docstring), or None."""
+        if len(self._recent) < 3:
+            return None
+        wall, times, logs = (np.array(c) for c in zip(*self._recent, strict=True))
+        span = wall[-1] - wall[0]
+        if span <= 0:
+            return None
+        left = []
+        fall = np.polyfit(wall, logs, 1)[0]  # d log(rate) / d wall time
+        if fall < 0:
+            left.append(max(logs[-1] - math.log(self.tol), 0.0) / -fall)
+        pace = (times[-1] - times[0]) / span
+        if pace > 0 and np.isfinite(self.t_end):
+            left.append(max(self.t_end - t, 0.0) / pace)
+        return min(left) if left else None
+
     def update(self, step: int, t: float, energy: float, rate: float, force: bool = False):
         if not self.enabled:
             return
         now = time.monotonic()
         frac = self.fraction(t, rate)
+        self.sample(t, rate)
         if not force and now - self._last < self.interval:
             return
         self._last = now
         elapsed = now - self.start
-        eta = f"{elapsed * (1 - frac) / frac:.0f} s" if frac > 0.02 else "--"
+        left = self.eta(t)
+        eta = "--" if left is None else f"{left:.0f} s"
         line = (
             f"  {100 * frac:5.1f}%  step {step}  t = {t:.4g}  E_diffuse = {energy:.6f}  "
             f"rate = {rate:.2e}  elapsed {elapsed:.0f} s  ETA {eta}"

@@ -122,3 +122,25 @@ def test_progress_into_a_log_file_is_one_line_per_update_without_carriage_return
     p.update(0, 0.0, 1.0, 1e-3, force=True)
     p.close()
     assert tty.getvalue().startswith("\r") and tty.getvalue().endswith("\n")
+
+
+def test_progress_eta_extrapolates_the_recent_fall_of_the_rate():
+    """The ETA follows what the recent records predict: a rate falling by a decade per
+    second, at 1e-5 after 3 s, leaves 3 s to a tolerance 1e-8; a rising rate predicts
+    nothing."""
+    import io
+    import math
+
+    from phasefield_vesicle.run import Progress
+
+    clock = [0.0]
+    p = Progress(True, math.inf, 1e-8, stream=io.StringIO())
+    p.elapsed = lambda: clock[0]
+    for i in range(4):
+        clock[0] = float(i)
+        p.sample(float(i), 10.0 ** (-2 - i))
+    assert p.eta(3.0) == pytest.approx(3.0, rel=1e-9)  # 1e-5 -> 1e-8: three decades
+    for i in range(4, 10):
+        clock[0] = float(i)
+        p.sample(float(i), 10.0 ** (i - 10))  # rising again
+    assert p.eta(9.0) is None
