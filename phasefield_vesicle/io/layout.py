@@ -8,6 +8,8 @@ from __future__ import annotations
 
 FORMAT = "phasefield-vesicle/2"
 LEGACY_FORMATS = ("phasefield-vesicle/1",)
+#: the sharp model's result (sharp/results.py): meridians and continuations, no grid
+SHARP_FORMAT = "phasefield-vesicle-sharp/1"
 
 ENERGY_CONVENTION = (
     "W = k (H - C)^2 + kG K, H = (k1 + k2)/2 (sphere: 4 pi k); Helfrich's "
@@ -15,7 +17,8 @@ ENERGY_CONVENTION = (
 )
 UNITS = {
     "length": "R0 = sqrt(A / 4 pi)",
-    "energy": "k (bending modulus of phase B or the only phase)",
+    "energy": "k0, the unit of the scene's moduli (k with bending_modulus = 1, k_B with "
+              "phase B at 1; docs/summary.md)",
     "time": "tau = R0^3 / (M k), M = 1",
 }
 
@@ -46,7 +49,7 @@ SERIES = {
     "volume": ("R0^3", "diffuse volume functional"),
     "tension": ("k/R0^2", "area multiplier (membrane tension)"),
     "pressure": ("k/R0^3", "volume multiplier (pressure difference inside - outside)"),
-    "rate": ("1/tau", "relative dissipation rate |dE/dt| / max(|E|, 1)"),
+    "rate": ("1/tau", "relative dissipation rate |dE/dt| / (k_max max(|E|, 4 pi k_max))"),
     "residual": ("1", "relative residual of the equilibrium multipliers"),
     "neck": ("R0", "estimated neck radius (NaN without a neck)"),
     "rejected": ("1", "rejected steps so far"),
@@ -64,6 +67,18 @@ def series_info(name: str) -> tuple[str, str]:
     return "1", f"constrained quantity {name}"
 
 
+#: The sharp model's meridian datasets (sharp/results.py): (units, long_name).
+MERIDIAN = {
+    "s": ("R0", "arclength from the top pole"),
+    "r": ("R0", "distance from the symmetry axis"),
+    "z": ("R0", "height along the symmetry axis"),
+    "psi": ("rad", "tangent angle: r' = cos psi, z' = sin psi (docs/sharp.md)"),
+    "H": ("1/R0", "mean curvature (k1 + k2)/2, positive on a sphere"),
+    "lam": ("k/R0^2", "tension lambda of the phase at this point"),
+    "L": ("k/R0", "shear resultant L = k r (H - C)' (eq. 20)"),
+    "phase": ("1", "phase of the point: 0 = A, 1 = B"),
+}
+
 #: What ``export`` writes the phi = 0 surface as (io/export.py).
 MESH_FORMATS = ("vtp", "vtu", "ply", "stl", "obj")
 
@@ -73,5 +88,18 @@ def segment_name(step: int) -> str:
     return f"snapshots/{step:09d}.h5"
 
 
-__all__ = ["AXES", "COORDINATES", "ENERGY_CONVENTION", "FIELDS", "FORMAT", "LEGACY_FORMATS",
-           "MESH_FORMATS", "SERIES", "UNITS", "segment_name", "series_info"]
+__all__ = [
+    "AXES",
+    "COORDINATES",
+    "ENERGY_CONVENTION",
+    "FIELDS",
+    "FORMAT",
+    "LEGACY_FORMATS",
+    "MERIDIAN",
+    "MESH_FORMATS",
+    "SERIES",
+    "SHARP_FORMAT",
+    "UNITS",
+    "segment_name",
+    "series_info",
+]

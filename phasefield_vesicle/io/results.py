@@ -39,6 +39,7 @@ from .layout import (
     FIELDS,
     FORMAT,
     LEGACY_FORMATS,
+    SHARP_FORMAT,
     UNITS,
     segment_name,
     series_info,
@@ -397,7 +398,7 @@ def load_result(directory: str | Path) -> Result:
             fmt = py_value(f.attrs.get("format"))
             if fmt == FORMAT:
                 parts = _read_index(f, path)
-            elif fmt in LEGACY_FORMATS or fmt is None:  # format 1, or a sharp result
+            elif fmt in (*LEGACY_FORMATS, SHARP_FORMAT) or fmt is None:  # 1, or sharp
                 parts = read_legacy(f)
             else:
                 raise ResultError(f"{path}: format {fmt!r} is not one this version reads "

@@ -1,8 +1,11 @@
 """The result files of a sharp scene: ``result.h5`` written atomically, and read back.
 
-Layout (docs/sharp.md, "Result files"): attrs ``model = "sharp"``,
+Layout (docs/sharp.md, "Result files"), with the phase field's conventions (docs/
+results.md): attrs ``format = "phasefield-vesicle-sharp/1"``, ``energy_convention``,
+``unit_length``, ``unit_energy``, ``unit_time``, ``model = "sharp"``,
 ``geometry = "axisymmetric"``, ``case``, ``scene_toml``; group ``meridian`` with the
-datasets s r z psi H lam L phase of the final (or only) solution and its figures as
+datasets s r z psi H lam L phase (each with ``units`` and ``long_name``, Fletcher32
+checksums) of the final (or only) solution and its figures as
 attrs; for a continuation, a group ``continuation`` with the dataset ``parameter``, one
 dataset per scalar figure (energy, tension, ...) and subgroups ``point_000`` ... holding
 each point's meridian.
@@ -19,6 +22,7 @@ import numpy as np
 
 from ..errors import ResultError
 from ..io.atomic import _jsonable, atomic_path
+from ..io.layout import ENERGY_CONVENTION, MERIDIAN, SHARP_FORMAT, UNITS
 from .solution import SharpSolution
 
 FIELDS = ("s", "r", "z", "psi", "H", "lam", "L", "phase")
@@ -34,6 +38,10 @@ def write_result(
     """result.h5, atomically: nothing is left behind unless the whole file is written.
     ``parameter`` is (name, values) of a continuation, None for a single solve."""
     with atomic_path(path) as tmp, h5py.File(tmp, "w") as fh:
+        fh.attrs["format"] = SHARP_FORMAT
+        fh.attrs["energy_convention"] = ENERGY_CONVENTION
+        for name, unit in UNITS.items():
+            fh.attrs[f"unit_{name}"] = unit
         fh.attrs["model"] = "sharp"
         fh.attrs["geometry"] = "axisymmetric"
         fh.attrs["case"] = case
@@ -43,7 +51,8 @@ def write_result(
             name, values = parameter
             g = fh.create_group("continuation")
             g.attrs["parameter_name"] = name
-            g.create_dataset("parameter", data=np.asarray(values[: len(sols)], float))
+            d = g.create_dataset("parameter", data=np.asarray(values[: len(sols)], float))
+            d.attrs["long_name"] = f"continuation parameter {name}"
             for key in _scalar_keys(sols):
                 g.create_dataset(
                     key, data=np.array([_num(s.figures().get(key)) for s in sols])
@@ -68,7 +77,8 @@ def _scalar_keys(sols: list[SharpSolution]) -> list[str]:
 
 def _write_meridian(g: h5py.Group, sol: SharpSolution) -> None:
     for name in FIELDS:
-        g.create_dataset(name, data=getattr(sol, name))
+        d = g.create_dataset(name, data=getattr(sol, name), fletcher32=True, chunks=True)
+        d.attrs["units"], d.attrs["long_name"] = MERIDIAN[name]
     g.attrs["figures"] = json.dumps(_jsonable(sol.figures()))
 
 

@@ -117,3 +117,29 @@ def test_two_phase_legend_has_each_point_in_its_colour():
     plt.close(fig)
     assert got == colours
     assert {ln.get_color() for ln in ax.lines} == set(colours)
+
+
+def test_sharp_results_follow_the_result_conventions(tmp_path):
+    """A sharp result names its format, energy convention and units at the root, and
+    every meridian dataset its units and long_name (docs/results.md), as the phase
+    field's do; xarray opens the meridian group."""
+    import h5py
+    import xarray as xr
+
+    from phasefield_vesicle.config import builtin_config, load_scene
+    from phasefield_vesicle.io.layout import ENERGY_CONVENTION, MERIDIAN, SHARP_FORMAT
+    from phasefield_vesicle.io.results import load_result
+    from phasefield_vesicle.sharp import run_scene
+
+    run_scene(load_scene(builtin_config("sharp_closed")), tmp_path)
+    with h5py.File(tmp_path / "result.h5", "r") as f:
+        assert f.attrs["format"] == SHARP_FORMAT
+        assert f.attrs["energy_convention"] == ENERGY_CONVENTION
+        assert "R0" in f.attrs["unit_length"]
+        for name, (units, long_name) in MERIDIAN.items():
+            assert f["meridian"][name].attrs["units"] == units
+            assert f["meridian"][name].attrs["long_name"] == long_name
+    assert load_result(tmp_path).attrs["model"] == "sharp"
+    with xr.open_dataset(tmp_path / "result.h5", engine="h5netcdf", group="meridian",
+                         phony_dims="access") as ds:
+        assert ds["H"].attrs["units"] == "1/R0" and ds["r"].size > 10
