@@ -51,9 +51,9 @@ def describe(scene: Scene) -> str:
     head = [f"scene '{scene.name}': model {scene.scene.model}, geometry {scene.scene.geometry}"]
     if scene.scene.model == "sharp":
         return "\n".join([*head, "  axisymmetric shape equations solved by a compiled "
-                          "collocation Newton (no grid, no fields); about 20 ms of CPU a "
-                          "continuation point, 20-30 ms a closed shape from scratch "
-                          "(docs/sharp.md, Timings)"])
+                          "collocation Newton (no grid, no fields); 18 ms a continuation "
+                          "point, 22-38 ms a closed shape from scratch on an idle 2-core "
+                          "machine (docs/sharp.md, Timings)"])
     from .shapes import initial_meridian
 
     m = scene.membrane
