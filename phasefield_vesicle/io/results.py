@@ -404,7 +404,8 @@ def load_result(directory: str | Path) -> Result:
                 raise ResultError(f"{path}: format {fmt!r} is not one this version reads "
                                   f"({FORMAT}, {', '.join(LEGACY_FORMATS)}); update "
                                   "phasefield-vesicle to read it")
-    except (OSError, KeyError, ValueError, RuntimeError, TypeError, AttributeError) as err:
+    except (OSError, KeyError, IndexError, ValueError, RuntimeError, TypeError,
+            AttributeError) as err:
         raise ResultError(f"{path}: unreadable or corrupt ({err})") from None
     result = Result(path, summary=_read_summary(directory), **parts)
     check_layout(result)
@@ -426,8 +427,12 @@ def _read_index(f: h5py.File, path: Path) -> dict:
         corrupt("group 'grid' missing" if "grid" not in f else f"geometry {attrs['geometry']!r}")
     grid = {k: py_value(v) for k, v in f["grid"].attrs.items()}
     cells = grid.get("cells")
-    for i, name in enumerate(AXES[attrs["geometry"]]):
-        if name not in f or not isinstance(cells, list) or f[name].shape != (cells[i],):
+    names = AXES[attrs["geometry"]]
+    if not (isinstance(cells, list) and len(cells) == len(names)
+            and all(isinstance(n, int) and n > 0 for n in cells)):
+        corrupt(f"grid attribute 'cells' = {cells!r}, expected {len(names)} positive integers")
+    for i, name in enumerate(names):
+        if name not in f or f[name].shape != (cells[i],):
             corrupt(f"coordinate {name!r} missing or not of grid.cells {cells}")
         grid[name] = grid[f"axis_{i}"] = f[name][()]
     if "series" not in f or ("step" in f["series"] and "t" not in f["series"]):

@@ -49,7 +49,14 @@ def _missing_snapshot_file(d):
     (d / "snapshots" / "000000001.h5").unlink()
 
 
+def _short_cells(d):  # found by benchmarks/fuzz.py (seed 23, trial 383): an IndexError
+    with h5py.File(d / "result.h5", "a") as f:
+        f["grid"].attrs["cells"] = [25]
+
+
 CASES = {
+    "grid cells of the wrong length": (_short_cells, "grid attribute 'cells'",
+                                       ["info", "check", "resume"]),
     "deleted grid group": (_drop_grid, "grid", ["info", "check", "resume"]),
     "checkpoint without t": (_checkpoint_without_t, "checkpoint attribute 't'",
                              ["info", "check", "resume"]),
