@@ -42,6 +42,13 @@ def meridian_axes(ax, result: Result, state: np.ndarray, title: str = "") -> Non
     ax.set_title(title)
 
 
+def _figure(value) -> str:
+    """A summary number for a title, '?' where the summary holds none (or something else)."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return "?"
+    return f"{value:.4f}"
+
+
 def composition_meridian(ax, grid, state: np.ndarray) -> None:
     """The phi = 0 meridian (mirrored) coloured by u, with a colourbar naming the phases."""
     from matplotlib.collections import LineCollection
@@ -171,9 +178,8 @@ def plot_result(directory: str | Path, out: str | Path | None = None) -> Path:
     out = Path(out) if out else directory / "shape.png"
     state = result.final_state
     summ = result.summary
-    title = f"{plain(summ.get('scene', ''))}  E(phi = 0) = {summ.get('energy', float('nan')):.4f}"
-    if "reduced_volume" in summ:
-        title += f", v = {summ['reduced_volume']:.4f}"
+    title = (f"{plain(str(summ.get('scene', '')))}  E(phi = 0) = "
+             f"{_figure(summ.get('energy'))}, v = {_figure(summ.get('reduced_volume'))}")
     fig = plt.figure(figsize=(10, 5))
     if result.attrs.get("geometry") == "3d":
         ax = fig.add_subplot(1, 2, 1, projection="3d")

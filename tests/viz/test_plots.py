@@ -42,3 +42,16 @@ def test_two_phase_meridian_is_coloured_by_composition(scene_factory, tmp_path):
     assert lines and min(values) < -0.9 and max(values) > 0.9
     assert any("phase A" in a.get_ylabel() for a in fig.axes if a is not ax)
     plt.close(fig)
+
+
+def test_plot_of_a_summary_with_a_damaged_figure(scene_factory, tmp_path):
+    """A summary whose energy is text (found by benchmarks/fuzz.py, seed 23, trial 4327:
+    a ValueError in the title) still plots, the figure shown as '?'."""
+    import json
+
+    scene = scene_factory("axisymmetric", (40, 80), eps=0.1, grid={"box": [1.6, 3.2]},
+                          dynamics={"max_steps": 2})
+    run(scene, tmp_path)
+    path = tmp_path / "summary.json"
+    path.write_text(json.dumps({**json.loads(path.read_text()), "energy": "lots"}))
+    assert mpimg.imread(plot_result(tmp_path)).std() > 0.05
