@@ -45,8 +45,8 @@ def check_result(
         if res.checkpoint is None:
             raise ResultError(f"{res.path}: holds no final state")
         state = np.asarray(res.final_state, float)
-        step = int(res.checkpoint["step"])
-        label = f"final state (step {step}, t = {float(res.checkpoint['t']):.6g})"
+        step = int(_checkpoint_number(res, "step"))
+        label = f"final state (step {step}, t = {_checkpoint_number(res, 't'):.6g})"
     else:
         if res.snapshots is None or len(steps) == 0:
             raise UsageError(f"{res.path}: holds no snapshots")
@@ -89,7 +89,18 @@ def _not_converged(stop_reason: str | None, rate: float | None, tolerance: float
 
 
 def _final_step(res) -> int | None:
-    return None if res.checkpoint is None else int(res.checkpoint["step"])
+    return None if res.checkpoint is None else int(_checkpoint_number(res, "step"))
+
+
+def _checkpoint_number(res, key: str) -> float:
+    """A number of the checkpoint, or ResultError naming it (a damaged attribute)."""
+    from .errors import ResultError
+
+    value = res.checkpoint.get(key)
+    if isinstance(value, bool) or not isinstance(value, int | float) or value != value:
+        raise ResultError(f"{res.path}: corrupt (checkpoint attribute {key!r} = "
+                          f"{str(value)[:60]!r}, expected a number)")
+    return float(value)
 
 
 def _series_row(res, step: int) -> dict[str, float]:

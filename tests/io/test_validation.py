@@ -54,7 +54,13 @@ def _short_cells(d):  # found by benchmarks/fuzz.py (seed 23, trial 383): an Ind
         f["grid"].attrs["cells"] = [25]
 
 
+def _text_step(d):  # found by benchmarks/fuzz.py (seed 23, trial 7980): int() of text
+    with h5py.File(d / "result.h5", "a") as f:
+        f["checkpoint"].attrs["step"] = "many"
+
+
 CASES = {
+    "checkpoint step of text": (_text_step, "checkpoint attribute 'step'", ["check"]),
     "grid cells of the wrong length": (_short_cells, "grid attribute 'cells'",
                                        ["info", "check", "resume"]),
     "deleted grid group": (_drop_grid, "grid", ["info", "check", "resume"]),
