@@ -19,13 +19,14 @@ def _spacing(setup) -> float:
     return float(setup.grid.spacing.max())
 
 
-@pytest.mark.parametrize("name", PHASE_FIELD)
-@pytest.mark.parametrize("override", ["membrane.reduced_volume=0.6",
-                                      "membrane.reduced_volume=1.0",
-                                      "phases.fraction=0.05", "phases.fraction=0.5"])
+ONE_KEY = [(name, o) for name in PHASE_FIELD
+           for o in ("membrane.reduced_volume=0.6", "membrane.reduced_volume=1.0",
+                     "phases.fraction=0.05", "phases.fraction=0.5")
+           if name in TWO_PHASE or not o.startswith("phases")]
+
+
+@pytest.mark.parametrize(("name", "override"), ONE_KEY)
 def test_one_changed_key_on_a_shipped_scene_builds(name, override):
-    if override.startswith("phases") and name not in TWO_PHASE:
-        pytest.skip("one-phase scene")
     scene = load_scene(builtin_config(name), [override])
     setup = build(scene)
     assert narrowest_width(scene) / _spacing(setup) >= scene.grid.width_in_cells - 1e-9

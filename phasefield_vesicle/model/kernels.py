@@ -78,6 +78,14 @@ def area_value(phi, lap, w, eps):
     return AREA_CONSTANT * total
 
 
+@nb.njit(cache=True, inline="always")
+def volume_weight(x):
+    """psi(x) = 1/2 + a (x - x^3/3) + b (x^3/3 - x^5/5) (units.py): the volume's weight
+    of phi and the phase-area indicator of u."""
+    x2 = x * x
+    return 0.5 + VOLUME_A * x * (1.0 - x2 / 3.0) + VOLUME_B * x * x2 * (1.0 / 3.0 - x2 / 5.0)
+
+
 @nb.njit(cache=True, fastmath=REDUCE)
 def phase_area_value(phi, u, w, eps):
     """A_A = sum w delta~(phi) psi(u) alone (phase_area_value_gradient's value)."""
@@ -86,9 +94,7 @@ def phase_area_value(phi, u, w, eps):
     for i in range(phi.size):
         p2 = phi[i] * phi[i]
         q = 1.0 - p2
-        x = u[i]
-        x2 = x * x
-        psi = 0.5 + VOLUME_A * x * (1.0 - x2 / 3.0) + VOLUME_B * x * x2 * (1.0 / 3.0 - x2 / 5.0)
+        psi = volume_weight(u[i])
         total += w[i] * c * q * q * (PHASE_DELTA_A + PHASE_DELTA_B * p2) * psi
     return total
 
@@ -225,7 +231,7 @@ def phase_area_value_gradient(phi, u, w, eps, g0, g1):
         g = PHASE_DELTA_A + PHASE_DELTA_B * p2
         x = u[i]
         x2 = x * x
-        psi = 0.5 + VOLUME_A * x * (1.0 - x2 / 3.0) + VOLUME_B * x * x2 * (1.0 / 3.0 - x2 / 5.0)
+        psi = volume_weight(x)
         d = c * q * q * g
         g0[i] = 2.0 * c * p * q * (PHASE_DELTA_B * q - 2.0 * g) * psi
         g1[i] = d * (1.0 - x2) * (VOLUME_A + VOLUME_B * x2)
