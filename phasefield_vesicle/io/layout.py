@@ -6,6 +6,11 @@ here by name, so the writer, the validator and the openers agree on one table.
 
 from __future__ import annotations
 
+#: Files are written with HDF5 1.10's file format as the oldest: its superblock, object
+#: headers and indexes carry checksums, so damaged metadata is refused when read instead
+#: of sending libhdf5 into a loop (the 1.8 format's object headers have none).
+LIBVER = ("v110", "latest")
+
 FORMAT = "phasefield-vesicle/2"
 LEGACY_FORMATS = ("phasefield-vesicle/1",)
 #: the sharp model's result (sharp/results.py): meridians and continuations, no grid

@@ -6,6 +6,7 @@ from __future__ import annotations
 import h5py
 import numpy as np
 
+from .attributes import py_value
 from .layout import AXES
 
 
@@ -35,13 +36,3 @@ def read_legacy(f: h5py.File) -> dict:
         "snapshots": snaps["state"][()] if snaps is not None else None,
     }
 
-
-def py_value(value):
-    """An HDF5 attribute as a plain Python value (str, int, float, list)."""
-    if isinstance(value, bytes):
-        return value.decode()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    return value

@@ -31,6 +31,7 @@ import numpy as np
 from ..errors import ResultError
 from . import xdmf
 from .atomic import atomic_path, write_json
+from .attributes import py_value, set_attributes
 from .files import is_regular_file
 from .layout import (
     AXES,
@@ -39,12 +40,13 @@ from .layout import (
     FIELDS,
     FORMAT,
     LEGACY_FORMATS,
+    LIBVER,
     SHARP_FORMAT,
     UNITS,
     segment_name,
     series_info,
 )
-from .legacy import py_value, read_legacy
+from .legacy import read_legacy
 from .lock import DirectoryLock
 
 #: Every stored array is checksummed (a flipped bit is reported when read).
@@ -176,16 +178,16 @@ class ResultWriter:
             path.unlink()
 
     def _write_grid(self) -> None:
-        with atomic_path(self.out_dir / "grid.h5") as tmp, h5py.File(tmp, "w") as f:
-            f.attrs["format"] = FORMAT
+        with atomic_path(self.out_dir / "grid.h5") as tmp, h5py.File(tmp, "w", libver=LIBVER) as f:
+            set_attributes(f, {"format": FORMAT})
             write_coordinates(f, self.coordinates)
             f.create_dataset("points", data=xdmf.points(self.coordinates), **CHECKSUM)
 
     def _write_segment(self, step: int, t: float, state: np.ndarray) -> None:
         path = self.out_dir / segment_name(step)
         path.parent.mkdir(exist_ok=True)
-        with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
-            f.attrs.update({"format": FORMAT, "step": int(step), "t": float(t)})
+        with atomic_path(path) as tmp, h5py.File(tmp, "w", libver=LIBVER) as f:
+            set_attributes(f, {"format": FORMAT, "step": int(step), "t": float(t)})
             scales = write_coordinates(f, self.coordinates)
             for name, values in zip(self.fields, state, strict=True):
                 d = f.create_dataset(name, data=np.asarray(values, dtype=np.float32),
@@ -193,17 +195,12 @@ class ResultWriter:
                 describe(d, *FIELDS[name], scales)
 
     def _write_index(self) -> None:
-        with atomic_path(self.path) as tmp, h5py.File(tmp, "w") as f:
-            f.attrs["format"] = FORMAT
-            f.attrs["energy_convention"] = ENERGY_CONVENTION
-            for k, v in UNITS.items():
-                f.attrs[f"unit_{k}"] = v
-            for k, v in self.attrs.items():
-                f.attrs[k] = v
+        with atomic_path(self.path) as tmp, h5py.File(tmp, "w", libver=LIBVER) as f:
+            set_attributes(f, {"format": FORMAT, "energy_convention": ENERGY_CONVENTION,
+                               **{f"unit_{k}": v for k, v in UNITS.items()}, **self.attrs})
             g = f.create_group("grid")
-            for k, v in self.grid.items():
-                if not k.startswith("axis_"):
-                    g.attrs[k] = v
+            set_attributes(g, {k: v for k, v in self.grid.items()
+                               if not k.startswith("axis_")})
             scales = write_coordinates(f, self.coordinates)
             self._write_snapshot_index(f, scales)
             self._write_series(f.create_group("series"))
@@ -212,9 +209,7 @@ class ResultWriter:
                 state = c.create_dataset("state", data=self.checkpoint["state"], **CHECKSUM)
                 describe(state, "1", f"the state ({', '.join(self.fields)}) to resume from, "
                          "float64")
-                for k, v in self.checkpoint.items():
-                    if k != "state":
-                        c.attrs[k] = v
+                set_attributes(c, {k: v for k, v in self.checkpoint.items() if k != "state"})
         if not self.grid.get("cells"):
             return
         with atomic_path(self.out_dir / "result.xmf") as tmp:
@@ -275,8 +270,7 @@ def write_coordinates(f: h5py.Group, coordinates: dict[str, np.ndarray]) -> list
 
 def describe(d: h5py.Dataset, units: str, long_name: str, scales: Sequence = ()) -> None:
     """Attach ``units``, ``long_name`` and the dimension scales of ``d``'s axes."""
-    d.attrs["units"] = units
-    d.attrs["long_name"] = long_name
+    set_attributes(d, {"units": units, "long_name": long_name})
     for axis, scale in enumerate(scales):
         d.dims[axis].attach_scale(scale)
 

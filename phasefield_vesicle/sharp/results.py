@@ -22,7 +22,8 @@ import numpy as np
 
 from ..errors import ResultError
 from ..io.atomic import _jsonable, atomic_path
-from ..io.layout import ENERGY_CONVENTION, MERIDIAN, SHARP_FORMAT, UNITS
+from ..io.attributes import py_value, set_attributes
+from ..io.layout import ENERGY_CONVENTION, LIBVER, MERIDIAN, SHARP_FORMAT, UNITS
 from .solution import SharpSolution
 
 FIELDS = ("s", "r", "z", "psi", "H", "lam", "L", "phase")
@@ -37,22 +38,18 @@ def write_result(
 ) -> None:
     """result.h5, atomically: nothing is left behind unless the whole file is written.
     ``parameter`` is (name, values) of a continuation, None for a single solve."""
-    with atomic_path(path) as tmp, h5py.File(tmp, "w") as fh:
-        fh.attrs["format"] = SHARP_FORMAT
-        fh.attrs["energy_convention"] = ENERGY_CONVENTION
-        for name, unit in UNITS.items():
-            fh.attrs[f"unit_{name}"] = unit
-        fh.attrs["model"] = "sharp"
-        fh.attrs["geometry"] = "axisymmetric"
-        fh.attrs["case"] = case
-        fh.attrs["scene_toml"] = scene_toml
+    with atomic_path(path) as tmp, h5py.File(tmp, "w", libver=LIBVER) as fh:
+        set_attributes(fh, {"format": SHARP_FORMAT, "energy_convention": ENERGY_CONVENTION,
+                            **{f"unit_{name}": unit for name, unit in UNITS.items()},
+                            "model": "sharp", "geometry": "axisymmetric", "case": case,
+                            "scene_toml": scene_toml})
         _write_meridian(fh.create_group("meridian"), sols[-1])
         if parameter is not None:
             name, values = parameter
             g = fh.create_group("continuation")
-            g.attrs["parameter_name"] = name
+            set_attributes(g, {"parameter_name": name})
             d = g.create_dataset("parameter", data=np.asarray(values[: len(sols)], float))
-            d.attrs["long_name"] = f"continuation parameter {name}"
+            set_attributes(d, {"long_name": f"continuation parameter {name}"})
             for key in _scalar_keys(sols):
                 g.create_dataset(
                     key, data=np.array([_num(s.figures().get(key)) for s in sols])
@@ -78,8 +75,8 @@ def _scalar_keys(sols: list[SharpSolution]) -> list[str]:
 def _write_meridian(g: h5py.Group, sol: SharpSolution) -> None:
     for name in FIELDS:
         d = g.create_dataset(name, data=getattr(sol, name), fletcher32=True, chunks=True)
-        d.attrs["units"], d.attrs["long_name"] = MERIDIAN[name]
-    g.attrs["figures"] = json.dumps(_jsonable(sol.figures()))
+        set_attributes(d, dict(zip(("units", "long_name"), MERIDIAN[name], strict=True)))
+    set_attributes(g, {"figures": json.dumps(_jsonable(sol.figures()))})
 
 
 def load_result(out_dir: str | Path) -> dict[str, Any]:
@@ -90,7 +87,7 @@ def load_result(out_dir: str | Path) -> dict[str, Any]:
     except OSError as err:
         raise ResultError(f"{path}: cannot read the result ({err})") from None
     with fh:
-        if fh.attrs.get("model") != "sharp":
+        if py_value(fh.attrs.get("model")) != "sharp":
             raise ResultError(f"{path}: not a sharp result")
 
         def merid(g):
@@ -98,10 +95,10 @@ def load_result(out_dir: str | Path) -> dict[str, Any]:
             d["figures"] = json.loads(g.attrs["figures"])
             return d
 
-        out = {"case": str(fh.attrs["case"]), "final": merid(fh["meridian"]), "points": []}
+        out = {"case": py_value(fh.attrs["case"]), "final": merid(fh["meridian"]), "points": []}
         if "continuation" in fh:
             g = fh["continuation"]
-            out["parameter_name"] = str(g.attrs["parameter_name"])
+            out["parameter_name"] = py_value(g.attrs["parameter_name"])
             out["parameter"] = g["parameter"][()]
             out["series"] = {k: g[k][()] for k in g if isinstance(g[k], h5py.Dataset)}
             out["points"] = [

@@ -131,3 +131,23 @@ def test_on_topology_is_validated():
 
     with pytest.raises(ConfigError, match=r"dynamics.on_topology.*one of 'stop', 'continue'"):
         scene_from_dict({**OBLATE, "dynamics": {"on_topology": "ignore"}})
+
+
+@pytest.mark.slow
+def test_a_3d_domain_that_buds_off_stops_with_a_topology_event(tmp_path):
+    """The issue's 3D case: a domain of phase A (15 % of the area) at the pole of a
+    prolate vesicle, line tension 8, buds and its neck closes: the bud becomes a separate
+    vesicle (two spheres, Euler characteristic 2 + 2) and the domain boundary is gone
+    (about 1400 steps, 6 minutes on 2 cores; docs/faults.md)."""
+    data = {"scene": {"name": "bud-off-3d", "geometry": "3d"},
+            "membrane": {"initial": "prolate", "reduced_volume": 0.85},
+            "phases": {"fraction": 0.15, "line_tension": 8.0, "interface_width": 0.14},
+            "grid": {"interface_width": 0.14, "width_in_cells": 2.0},
+            "dynamics": {"dt_max": 0.01, "t_end": 4.0},
+            "output": {"progress": False, "every": 5}}
+    s = run(scene_from_dict(data), tmp_path)
+    assert s["stop_reason"] == "topology change" and not s["converged"], s["stop_reason"]
+    (event,) = [e for e in s["events"] if e["event"] == "topology"]
+    assert event["before"] == {"components": 1, "euler": 2}
+    assert event["after"] == {"components": 2, "euler": 4}
+    assert s["components"] == 2 and s["line_length"] < 0.1

@@ -12,6 +12,7 @@ import h5py
 import pytest
 
 from phasefield_vesicle import cli
+from phasefield_vesicle.io.attributes import py_value
 from phasefield_vesicle.run import run
 
 
@@ -41,8 +42,8 @@ def _null_stop_reason(d):
 
 def _scene_for_another_grid(d):
     with h5py.File(d / "result.h5", "a") as f:
-        f.attrs["scene_toml"] = f.attrs["scene_toml"].replace("cells = [\n    25,",
-                                                              "cells = [\n    30,")
+        text = py_value(f.attrs["scene_toml"])
+        f.attrs["scene_toml"] = text.replace("cells = [\n    25,", "cells = [\n    30,")
 
 
 def _missing_snapshot_file(d):

@@ -9,6 +9,7 @@ import pytest
 
 from phasefield_vesicle.config import builtin_config, load_scene
 from phasefield_vesicle.errors import ConfigError, RunFailed
+from phasefield_vesicle.io.attributes import py_value
 from phasefield_vesicle.sharp import plot_result, run_scene
 
 REQUIRED = (
@@ -43,8 +44,9 @@ def test_shipped_configs_run_and_plot(tmp_path, name, overrides):
     on_disk = json.loads((tmp_path / "summary.json").read_text())
     assert on_disk["energy"] == pytest.approx(summary["energy"])
     with h5py.File(tmp_path / "result.h5") as fh:
-        assert fh.attrs["model"] == "sharp" and fh.attrs["geometry"] == "axisymmetric"
-        assert fh.attrs["scene_toml"] == scene.text
+        assert py_value(fh.attrs["model"]) == "sharp"
+        assert py_value(fh.attrs["geometry"]) == "axisymmetric"
+        assert py_value(fh.attrs["scene_toml"]) == scene.text
         for d in ("s", "r", "z", "psi", "H", "lam", "L", "phase"):
             assert d in fh["meridian"]
         assert "continuation" in fh
@@ -133,12 +135,12 @@ def test_sharp_results_follow_the_result_conventions(tmp_path):
 
     run_scene(load_scene(builtin_config("sharp_closed")), tmp_path)
     with h5py.File(tmp_path / "result.h5", "r") as f:
-        assert f.attrs["format"] == SHARP_FORMAT
-        assert f.attrs["energy_convention"] == ENERGY_CONVENTION
-        assert "R0" in f.attrs["unit_length"]
+        assert py_value(f.attrs["format"]) == SHARP_FORMAT
+        assert py_value(f.attrs["energy_convention"]) == ENERGY_CONVENTION
+        assert "R0" in py_value(f.attrs["unit_length"])
         for name, (units, long_name) in MERIDIAN.items():
-            assert f["meridian"][name].attrs["units"] == units
-            assert f["meridian"][name].attrs["long_name"] == long_name
+            assert py_value(f["meridian"][name].attrs["units"]) == units
+            assert py_value(f["meridian"][name].attrs["long_name"]) == long_name
     assert load_result(tmp_path).attrs["model"] == "sharp"
     with xr.open_dataset(tmp_path / "result.h5", engine="h5netcdf", group="meridian",
                          phony_dims="access") as ds:
