@@ -19,298 +19,96 @@ A run advances the scene's gradient flow until a stop rule fires:
 
 from __future__ import annotations
 
-import json
-import math
-import sys
-import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from . import signals
-from .analysis.topology import Topology, topology
 from .config import Scene, scene_to_dict
-from .dynamics import TABLEAUX, DtController, IMEXStepper, equilibrium_multipliers
+from .dynamics import TABLEAUX, DtController, IMEXStepper
 from .errors import Interrupted, RunFailed
 from .io.results import Result, ResultWriter
 from .model import Evaluation
-from .scene import Setup, build, stiffness
+from .scene import Setup, build
+from .trackers import (
+    Events,
+    FiniteGuard,
+    Measures,
+    PinchWatch,
+    Progress,
+    Step,
+    StopRules,
+    Storage,
+    TopologyWatch,
+    Tracker,
+    Trackers,
+    WallGuard,
+    relative_rate,
+)
 
 
-class Progress:
-    """One status line on stderr, rewritten in place on a terminal, one line every
-    ``log_interval`` s into a file. The percentage is the larger of t / t_end and the
-    log-rate progress (never receding); the ETA extrapolates what the recent records
-    predict: the wall time for log(rate) to reach log(tolerance) at its recent rate of
-    fall, or for t to reach t_end at its recent pace, whichever comes first ("--" while
-    neither falls towards its limit)."""
-
-    #: records (wall time, t, log rate) the ETA extrapolates from
-    WINDOW = 6
-
-    def __init__(self, enabled: bool, t_end: float, tolerance: float, stream=sys.stderr,
-                 log_interval: float = 10.0):
-        self.enabled = enabled and stream is not None
-        self.t_end, self.tol, self.stream = t_end, tolerance, stream
-        self.terminal = self.enabled and bool(getattr(stream, "isatty", lambda: False)())
-        self.interval = 0.5 if self.terminal else log_interval
-        self.start = time.monotonic()
-        self.first_rate: float | None = None
-        self._last = 0.0
-        self._frac = 0.0
-        self._recent: list[tuple[float, float, float]] = []
-
-    def elapsed(self) -> float:
-        return time.monotonic() - self.start
-
-    def fraction(self, t: float, rate: float) -> float:
-        """Progress in [0, 1]: the larger of t / t_end and log-rate progress, never receding."""
-        by_time = t / self.t_end
-        if self.first_rate is None:
-            self.first_rate = rate
-        by_rate = 0.0
-        if self.first_rate > self.tol and rate > 0:
-            span = math.log(self.first_rate / self.tol)
-            by_rate = math.log(self.first_rate / max(rate, self.tol)) / span
-        self._frac = min(max(self._frac, by_time, by_rate), 1.0)
-        return self._frac
-
-    def sample(self, t: float, rate: float) -> None:
-        """Keep the last WINDOW records for the ETA."""
-        if rate > 0 and math.isfinite(rate):
-            self._recent = [*self._recent[-(self.WINDOW - 1):],
-                            (self.elapsed(), t, math.log(rate))]
-
-    def eta(self, t: float) -> float | None:
-        """Seconds left as the recent records predict (class docstring), or None."""
-        if len(self._recent) < 3:
-            return None
-        wall, times, logs = (np.array(c) for c in zip(*self._recent, strict=True))
-        span = wall[-1] - wall[0]
-        if span <= 0:
-            return None
-        left = []
-        fall = np.polyfit(wall, logs, 1)[0]  # d log(rate) / d wall time
-        if fall < 0:
-            left.append(max(logs[-1] - math.log(self.tol), 0.0) / -fall)
-        pace = (times[-1] - times[0]) / span
-        if pace > 0 and np.isfinite(self.t_end):
-            left.append(max(self.t_end - t, 0.0) / pace)
-        return min(left) if left else None
-
-    def update(self, step: int, t: float, energy: float, rate: float, force: bool = False):
-        if not self.enabled:
-            return
-        now = time.monotonic()
-        frac = self.fraction(t, rate)
-        self.sample(t, rate)
-        if not force and now - self._last < self.interval:
-            return
-        self._last = now
-        elapsed = now - self.start
-        left = self.eta(t)
-        eta = "--" if left is None else f"{left:.0f} s"
-        line = (
-            f"  {100 * frac:5.1f}%  step {step}  t = {t:.4g}  E_diffuse = {energy:.6f}  "
-            f"rate = {rate:.2e}  elapsed {elapsed:.0f} s  ETA {eta}"
-        )
-        self.stream.write(f"\r{line}   " if self.terminal else f"{line}\n")
-        self.stream.flush()
-
-    def close(self):
-        if self.terminal:
-            self.stream.write("\n")
-            self.stream.flush()
-
-
-def relative_rate(setup: Setup, ev: Evaluation) -> tuple[np.ndarray, float, float]:
-    """Multipliers, relative dissipation rate and residual of a state.
-
-    rate = ||G_proj||^2 / (k_max max(|E|, 4 pi k_max)): the dissipation dE/dt =
-    -||G_proj||^2 of the constrained flow relative to the energy, but never to less than
-    the bending energy 4 pi k of a sphere (W = k (H - C)^2, eq. 12), per unit of the
-    scene's own relaxation time R0^3 / (M k_max). Both scales are the scene's stiffness,
-    so the rate cannot vanish with it: it is the same for every k (k = 1: the rate of
-    dE/dt / max(|E|, 4 pi) in tau).
-    """
-    k = stiffness(setup.scene)
-    mu, dissipation, residual = equilibrium_multipliers(setup.model, ev, unit=k)
-    return mu, dissipation / max(abs(ev.energy) / k, 4.0 * math.pi), residual
-
-
-@dataclass
 class Recorder:
-    """Series, snapshots, checkpoints and stop rules of one run."""
+    """The controller's side of the trackers (trackers/): every accepted state becomes a
+    :class:`~phasefield_vesicle.trackers.Step` that the trackers watch in their order
+    (guards, measures, pinch-off, topology, stop rules, storage, progress); the stop
+    rules are theirs, and so is the end of the run (:meth:`finish`)."""
 
-    setup: Setup
-    writer: ResultWriter | None
-    progress: Progress
-    steady: int = 0
-    rows: list[dict] = field(default_factory=list)
-    drift: float = 0.0
-    last_rate: float = math.inf
-    last: dict = field(default_factory=dict)
-    _last_checkpoint: float = field(default_factory=time.monotonic)
-    events: list[dict] = field(default_factory=list)
-    pinched: bool = False
-    topology: Topology | None = None
-    topology_changed: bool = False
+    def __init__(self, setup: Setup, writer: ResultWriter | None, progress: Progress):
+        self.setup, self.writer, self.progress = setup, writer, progress
+        self.clock = progress.clock
+        self.events = Events()
+        self.measures = Measures(setup)
+        watchers: list[Tracker] = [
+            self.clock, self.events, FiniteGuard(), WallGuard(setup.grid), self.measures,
+            PinchWatch(setup, self.events), TopologyWatch(setup, self.events),
+            StopRules(setup.scene, self.clock, self.events),
+        ]
+        self.trackers = Trackers(watchers)
+        if writer is not None:
+            self.trackers.trackers.append(Storage(writer, setup.scene, self.trackers.saved))
+        self.trackers.trackers.append(progress)
+        self.last: Step | None = None
 
     def restore(self, checkpoint: dict) -> None:
         """Continue the counters of an interrupted run."""
-        self.steady = int(checkpoint.get("steady", 0))
-        self.drift = float(checkpoint.get("drift", 0.0))
-        self.events = json.loads(checkpoint.get("events", "[]"))
-        self.pinched = any(e["event"] == "pinch-off" for e in self.events)
-        self.topology_changed = any(e["event"] == "topology" for e in self.events)
-        self.topology = topology(self.setup.grid, np.asarray(checkpoint["state"])[0])
-        self.progress.start -= float(checkpoint.get("elapsed", 0.0))
+        self.trackers.restore(checkpoint)
+
+    def resume_from(self, checkpoint: dict, dt: float, loop: dict, rejected: int) -> None:
+        """The checkpoint as the last accepted step (with the last row of the series)."""
+        row = {k: v[-1] for k, v in self.writer.series.items()} if self.writer else {}
+        self.last = Step(int(checkpoint["step"]), float(checkpoint["t"]), dt,
+                         checkpoint["state"], rejected=rejected, loop=loop,
+                         multipliers=checkpoint["multipliers"], row=row)
 
     def record(self, step: int, t: float, dt: float, state: np.ndarray, ev: Evaluation,
                rejected: int = 0, loop: dict | None = None) -> float:
-        """Record an accepted state; ``loop`` is what a resume needs besides the state
-        (the next dt, the stepper's warm-start multipliers)."""
-        model, scene = self.setup.model, self.setup.scene
-        if not (np.isfinite(ev.energy) and np.all(np.isfinite(state))):
-            raise RunFailed(f"the state became NaN or inf at t = {t:.6g} (step {step})")
-        wall = state[0][self.setup.grid.wall_mask()]
-        if wall.max() > -0.9:
-            raise RunFailed(
-                f"the membrane reached the box wall at t = {t:.6g} (step {step}; phi = "
-                f"{wall.max():.2f} there): enlarge grid.box"
-            )
-        neck = self._watch_neck(step, t, state)
-        if self.setup.grid.geometry == "axisymmetric" or step % scene.output.every == 0:
-            self._watch_topology(step, t, state)
-        mu, rate, residual = relative_rate(self.setup, ev)
-        rel = np.abs(ev.constraints - model.targets) / model.scales
-        self.drift = max(self.drift, float(rel.max()))
-        values = {c.name: v for c, v in zip(model.constraints, ev.constraints, strict=True)}
-        mus = {c.name: v for c, v in zip(model.constraints, mu, strict=True)}
-        row = {
-            "step": step, "t": t, "dt": dt, "energy": ev.energy,
-            **{f"energy_{k}": v for k, v in ev.parts.items()},
-            **values, **free_volume(self.setup, state, values),
-            "tension": mus.pop("area"), "pressure": self._pressure(mus),
-            **{f"multiplier_{k}": v for k, v in mus.items()},
-            "rate": rate, "residual": residual, "neck": np.nan if neck is None else neck,
-            "rejected": rejected,
-        }
-        self.steady = self.steady + 1 if rate < scene.dynamics.tolerance else 0
-        self.last = {"state": state, "t": t, "step": step, "dt": dt, "mu": mu, "row": row,
-                     "loop": loop or {}, "rejected": rejected}
-        self.last_rate = rate
-        if self.writer is not None:
-            self.writer.add_row(row)
-            due = time.monotonic() - self._last_checkpoint > scene.output.checkpoint_seconds
-            if step % scene.output.every == 0 or due:
-                self.writer.add_snapshot(step, t, state)
-                self._checkpoint()
-                self.writer.flush(force=due)
-        self.progress.update(step, t, ev.energy, rate)
-        return rate
-
-    def _pressure(self, mus: dict) -> float:
-        """-mu of the volume constraint (popped from ``mus``), or the fixed pressure."""
-        if "volume" in mus:
-            return -mus.pop("volume")
-        load = self.setup.scene.load
-        return load.pressure if load is not None and load.pressure is not None else 0.0
-
-    def _watch_neck(self, step: int, t: float, state: np.ndarray) -> float | None:
-        """Record a pinch-off event when the neck falls below the resolvable width
-        (1.5 eps: the 10-90 % width of the profile is 3.1 eps); never pass it silently."""
-        from .analysis.phases import neck_radius_estimate
-
-        neck = neck_radius_estimate(self.setup.grid, state[0])
-        threshold = 1.5 * self.setup.scene.grid.interface_width
-        if neck is not None and neck < threshold and not self.pinched:
-            self.pinched = True
-            self.events.append({"event": "pinch-off", "step": step, "t": t,
-                                "neck_radius": neck, "threshold": threshold})
-        return neck
-
-    def _watch_topology(self, step: int, t: float, state: np.ndarray) -> None:
-        """Record a topology event when the pieces, Euler characteristic or axis
-        crossings of phi = 0 change (analysis/topology.py); every step on the
-        cylindrical grid (1 ms), at snapshots and the end in 3D (20-50 ms at 48^3-64^3)."""
-        now = topology(self.setup.grid, state[0])
-        if self.topology is not None and now != self.topology:
-            self.topology_changed = True
-            self.events.append({"event": "topology", "step": step, "t": t,
-                                "before": self.topology.as_dict(), "after": now.as_dict()})
-        self.topology = now
-
-    def _checkpoint(self) -> None:
-        last = self.last
-        loop = last["loop"]
-        self.writer.set_checkpoint(
-            last["state"], t=last["t"], step=last["step"], dt=last["dt"],
-            multipliers=np.asarray(last["mu"]), rejected=last["rejected"], steady=self.steady,
-            events=json.dumps(self.events),
-            drift=self.drift, elapsed=self.progress.elapsed(),
-            dt_next=loop.get("dt_next", last["dt"]),
-            stage_multipliers=np.asarray(loop.get("stage_multipliers", [])),
-            multiplier_rates=np.asarray(loop.get("multiplier_rates", [])),
-        )
-        self._last_checkpoint = time.monotonic()
+        """Hand an accepted state to the trackers; ``loop`` is what a resume needs besides
+        the state (the next dt, the stepper's warm-start multipliers). Returns its rate."""
+        accepted = Step(step, t, dt, state, ev, rejected, loop or {})
+        self.trackers.handle(accepted)
+        self.last = accepted
+        return accepted.rate
 
     def stop_reason(self, t: float, step: int) -> str | None:
-        d, phases = self.setup.scene.dynamics, self.setup.scene.phases
-        if self.pinched and (phases is None or phases.on_pinch == "stop"):
-            return "pinch-off"
-        if self.topology_changed and d.on_topology == "stop":
-            return "topology change"
-        if self.steady >= 3:
-            return "steady state after a topology change" if self.topology_changed \
-                else "steady state"
-        if t >= d.t_end:
-            return "t_end"
-        if step >= d.max_steps:
-            return "max_steps"
-        if d.wall_limit is not None and self.progress.elapsed() >= d.wall_limit:
-            return "wall_limit"
-        return None
+        return self.trackers.stop_reason(t, step)
 
-    def finish(self, reason: str, wall: float, extra: dict, snapshot: bool = True) -> dict:
-        """Final snapshot (unless not ``snapshot``: an interrupted run's resume adds the
-        snapshots an uninterrupted run has), checkpoint and summary; returns the summary."""
-        self.progress.update(self.last["step"], self.last["t"], self.last["row"]["energy"],
-                             self.last_rate, force=True)
-        self.progress.close()
-        if self.last["step"] % self.setup.scene.output.every:  # 3D: the end state too
-            self._watch_topology(self.last["step"], self.last["t"], self.last["state"])
-            if self.topology_changed and reason == "steady state":
-                reason = "steady state after a topology change"
-        extra = {**extra, "events": self.events}
-        summary = make_summary(self.setup, self.last, reason, wall, self.drift, extra)
-        if self.writer is not None:
-            steps = self.writer.snapshots
-            if snapshot and (not steps or steps[-1][0] != self.last["step"]):
-                self.writer.add_snapshot(self.last["step"], self.last["t"], self.last["state"])
-            self._checkpoint()
-            self.writer.flush(force=True)
-            self.writer.write_summary(summary)
+    def finish(self, reason: str, wall: float, extra: dict) -> dict:
+        """The trackers' last look, the summary, and the stored end (final snapshot,
+        checkpoint, summary); returns the summary."""
+        reason = self.trackers.conclude(self.last, reason)
+        extra = {**extra, "events": self.events.items}
+        summary = make_summary(self.setup, self.last, reason, wall, self.measures.drift, extra)
+        self.trackers.finalize(self.last, summary)
         return summary
 
 
-def free_volume(setup: Setup, state: np.ndarray, values: dict) -> dict:
-    """The diffuse volume where no constraint holds it (a fixed pressure), else {}."""
-    if "volume" in values:
-        return {}
-    from .model import VolumeConstraint, Workspace
-
-    return {"volume": VolumeConstraint().value(Workspace(setup.grid, state))}
-
-
-def make_summary(setup: Setup, last: dict, reason: str, wall: float, drift: float,
+def make_summary(setup: Setup, last: Step, reason: str, wall: float, drift: float,
                  extra: dict) -> dict:
     """The run's figures (docs/summary.md lists every key). ``energy`` is the energy of the
     phi = 0 surface, the estimate of the sharp-limit energy; ``energy_diffuse`` is the
     functional the flow decreases."""
-    scene, row = setup.scene, last["row"]
-    sharp = sharp_summary(setup, last["state"])
+    scene, row = setup.scene, last.row
+    sharp = sharp_summary(setup, last.state)
     if "energy_adhesion" in row:  # the diffuse adhesion term: -w x contact area in the limit
         sharp["energy_parts"]["adhesion"] = row["energy_adhesion"]
         sharp["energy"] += row["energy_adhesion"]
@@ -332,8 +130,8 @@ def make_summary(setup: Setup, last: dict, reason: str, wall: float, drift: floa
         "multipliers": {k[11:]: v for k, v in row.items() if k.startswith("multiplier_")},
         "rate": row["rate"],
         "residual": row["residual"],
-        "steps": last["step"],
-        "t_final": last["t"],
+        "steps": last.step,
+        "t_final": last.t,
         "wall_seconds": wall,
         "converged": reason == "steady state",
         "stop_reason": reason,
@@ -344,15 +142,15 @@ def make_summary(setup: Setup, last: dict, reason: str, wall: float, drift: floa
     return summary
 
 
-def substrate_summary(setup: Setup, last: dict) -> dict:
+def substrate_summary(setup: Setup, last: Step) -> dict:
     """Contact area and radius of an adhering vesicle (the area within the potential's
     range, model/substrate.py), and the pole force Fbar = F / (2 pi), F = -mu (eq. 51)."""
     out = {}
     for term in setup.model.terms:
         if term.name == "adhesion":
-            area = term.contact_area(last["state"])
+            area = term.contact_area(last.state)
             out.update(contact_area=area, contact_radius=float(np.sqrt(area / np.pi)))
-    mu = last["row"].get("multiplier_pole_height")
+    mu = last.row.get("multiplier_pole_height")
     if mu is not None:
         out["pole_force"] = -float(mu) / (2 * np.pi)
     return out
@@ -370,7 +168,7 @@ def sharp_summary(setup: Setup, state: np.ndarray) -> dict:
     if scene.phases is None:
         measure = (surface.measure_axisymmetric if grid.geometry == "axisymmetric"
                    else surface.measure_3d)
-        bending = setup.model.terms[0]
+        bending = setup.model.term("bending")
         c = bending.c.reshape(grid.shape) if np.ptp(bending.c) else float(bending.c[0])
         m = measure(grid, state[0], bending_modulus=scene.membrane.bending_modulus,
                     spontaneous_curvature=c)
@@ -469,7 +267,7 @@ def run(scene: Scene, out_dir: str | Path | None = None, progress: bool | None =
     finally:
         if writer is not None:
             writer.close()  # the directory lock
-    return (summary, rec.last["state"]) if return_state else summary
+    return (summary, rec.last.state) if return_state else summary
 
 
 def _drive(driver, setup: Setup, rec: Recorder, start: dict | None, out_dir) -> dict:
@@ -479,19 +277,18 @@ def _drive(driver, setup: Setup, rec: Recorder, start: dict | None, out_dir) -> 
         try:
             reason, extra = driver(setup, rec, start)
         except RunFailed as err:
-            if rec.last:
-                rec.finish(f"failed: {err}", rec.progress.elapsed(), {})
+            if rec.last is not None:
+                rec.finish(f"failed: {err}", rec.clock.elapsed(), {})
             raise
         except Interrupted as err:
-            if rec.last:
-                rec.finish(f"interrupted ({err.name})", rec.progress.elapsed(), {},
-                           snapshot=False)
+            if rec.last is not None:
+                rec.finish(f"interrupted ({err.name})", rec.clock.elapsed(), {})
             raise _interrupted(err, rec, out_dir) from None
         except KeyboardInterrupt:  # raised by a caller's own handler: the same, re-raised
-            if rec.last:
-                rec.finish("interrupted (SIGINT)", rec.progress.elapsed(), {}, snapshot=False)
+            if rec.last is not None:
+                rec.finish("interrupted (SIGINT)", rec.clock.elapsed(), {})
             raise
-        summary = rec.finish(reason, rec.progress.elapsed(), extra)
+        summary = rec.finish(reason, rec.clock.elapsed(), extra)
         try:
             signals.check()  # a signal while the run was finishing: report it all the same
         except Interrupted as err:
@@ -502,10 +299,10 @@ def _drive(driver, setup: Setup, rec: Recorder, start: dict | None, out_dir) -> 
 
 def _interrupted(err: Interrupted, rec: Recorder, out_dir) -> Interrupted:
     """The one line of an interrupted run: where it stopped and how to resume."""
-    if not rec.last or out_dir is None:
+    if rec.last is None or out_dir is None:
         return err
     return Interrupted(err.signum, f"interrupted by {err.name} at step "
-                       f"{rec.last['step']} (t = {rec.last['t']:.6g}); the last checkpoint "
+                       f"{rec.last.step} (t = {rec.last.t:.6g}); the last checkpoint "
                        f"is kept: resume with 'phasefield-vesicle run --resume {out_dir}'")
 
 
@@ -606,10 +403,7 @@ def run_imex(setup: Setup, rec: Recorder, start: dict | None = None) -> tuple[st
     if start is None:
         rec.record(step, t, 0.0, x, ev, 0, loop())
     else:
-        rec.last = {"state": x, "t": t, "step": step, "dt": float(start["dt"]),
-                    "mu": start["multipliers"], "row": {k: v[-1] for k, v in
-                                                        rec.writer.series.items()}
-                    if rec.writer else {}, "loop": loop(), "rejected": ctrl.total_rejections}
+        rec.resume_from(start, float(start["dt"]), loop(), ctrl.total_rejections)
     while (reason := rec.stop_reason(t, step)) is None:
         signals.check()
         dt = ctrl.dt

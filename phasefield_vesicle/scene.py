@@ -179,7 +179,7 @@ def build(scene: Scene) -> Setup:
     pole = apply_substrate_and_loads(scene, grid, model, meridian)
     model.targets = model.constraint_values(state)
     if pole is not None:
-        model.targets[-1] = pole
+        model.targets[model.constraint_index("pole_height")] = pole
     return Setup(scene, grid, model, state, meridian, v0)
 
 

@@ -123,13 +123,11 @@ def run_explicit(setup: Setup, rec, start: dict | None = None) -> tuple[str, dic
     state = as_field(setup.grid.pde_grid, x0.copy())
     t_end = min(d.t_end, d.max_steps * dt)
     if start is not None:
-        rec.last = {"state": x0, "t": t0, "step": int(start["step"]), "dt": dt,
-                    "mu": start["multipliers"], "loop": {}, "rejected": 0,
-                    "row": {k: v[-1] for k, v in rec.writer.series.items()} if rec.writer else {}}
+        rec.resume_from(start, dt, {}, 0)
     final = eq.solve(state, t_range=(t0, t_end), dt=dt, solver="euler", adaptive=False,
                      tracker=[tracker], backend="numpy")
     t = float(eq.diagnostics["controller"]["t_final"])
-    if round(t / dt) > rec.last["step"]:  # stopped between records: record, check the end
+    if round(t / dt) > rec.last.step:  # stopped between records: record, check the end
         x = as_array(final)
         rec.record(round(t / dt), t, dt, x, setup.model.evaluate(x))
-    return rec.stop_reason(rec.last["t"], rec.last["step"]) or "t_end", {"dt_explicit": dt}
+    return rec.stop_reason(rec.last.t, rec.last.step) or "t_end", {"dt_explicit": dt}

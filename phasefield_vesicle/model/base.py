@@ -124,6 +124,26 @@ class Model:
     targets: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @property
+    def constraint_names(self) -> list[str]:
+        """The constraints' names, in the order of every per-constraint array."""
+        return [c.name for c in self.constraints]
+
+    def by_constraint(self, values) -> dict[str, float]:
+        """A per-constraint array (values, targets, multipliers) by constraint name."""
+        return dict(zip(self.constraint_names, values, strict=True))
+
+    def constraint_index(self, name: str) -> int:
+        """Where the constraint ``name`` is in every per-constraint array."""
+        return self.constraint_names.index(name)
+
+    def term(self, name: str) -> Term:
+        """The energy term ``name`` (KeyError without one)."""
+        for t in self.terms:
+            if t.name == name:
+                return t
+        raise KeyError(name)
+
+    @property
     def scales(self) -> np.ndarray:
         """What each constraint's error is measured against: its target, or its own scale."""
         return np.array([getattr(c, "scale", None) or abs(t)
