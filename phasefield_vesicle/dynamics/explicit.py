@@ -14,6 +14,10 @@ accumulate. The step is fixed, 0.9 times the estimate 2 / rho(A) unless the scen
 
 from __future__ import annotations
 
+import contextlib
+import logging
+from collections.abc import Iterator
+
 import numpy as np
 from pde import FieldCollection, PDEBase, ScalarField
 from pde.trackers.base import FinishedSimulation, TrackerBase
@@ -93,6 +97,26 @@ class VesiclePDE(PDEBase):
         return project, None
 
 
+#: py-pde's loggers: its controller warns "Spent more time on handling trackers (...)
+#: than on the actual simulation (...)" whenever the tracker below (which records,
+#: measures and writes) costs more than the cheap explicit steps, and logs its own
+#: stop at INFO; the run reports all of that itself.
+PDE_LOGGER = "pde"
+
+
+@contextlib.contextmanager
+def quiet_pde(level: int = logging.ERROR) -> Iterator[None]:
+    """Within: py-pde logs only at ``level`` and above (its logger's level restored
+    after), so that its messages about the solve do not reach the command line."""
+    logger = logging.getLogger(PDE_LOGGER)
+    old = logger.level
+    logger.setLevel(max(level, old))
+    try:
+        yield
+    finally:
+        logger.setLevel(old)
+
+
 class _RecordTracker(TrackerBase):
     """Feeds the run's Recorder every ``every`` steps and stops at its stop rules."""
 
@@ -124,8 +148,9 @@ def run_explicit(setup: Setup, rec, start: dict | None = None) -> tuple[str, dic
     t_end = min(d.t_end, d.max_steps * dt)
     if start is not None:
         rec.resume_from(start, dt, {}, 0)
-    final = eq.solve(state, t_range=(t0, t_end), dt=dt, solver="euler", adaptive=False,
-                     tracker=[tracker], backend="numpy")
+    with quiet_pde():
+        final = eq.solve(state, t_range=(t0, t_end), dt=dt, solver="euler", adaptive=False,
+                         tracker=[tracker], backend="numpy")
     t = float(eq.diagnostics["controller"]["t_final"])
     if round(t / dt) > rec.last.step:  # stopped between records: record, check the end
         x = as_array(final)
