@@ -568,7 +568,7 @@ def check_resumable(result: Result) -> None:
     if missing:
         raise ResultError(f"{where} is incomplete (missing {', '.join(missing)})")
     _check_loop_numbers(where, c)
-    _check_against_series(where, c, result.series)
+    _check_against_series(where, c, result.series, _holds_volume(result))
     cells = tuple(result.grid.get("cells", ()))
     fields = result.attrs.get("fields")
     state = np.asarray(c["state"])
@@ -624,9 +624,17 @@ def _check_loop_numbers(where: str, c: dict) -> None:
                           'expected a JSON list of {"event": NAME, ...} objects)')
 
 
-def _check_against_series(where: str, c: dict, series: dict) -> None:
+def _holds_volume(result: Result) -> bool:
+    """Whether the stored scene holds the volume by a constraint (not at a fixed
+    pressure, load.pressure)."""
+    load = result.scene().load
+    return load is None or load.pressure is None
+
+
+def _check_against_series(where: str, c: dict, series: dict, volume: bool = True) -> None:
     """The checkpoint is a row of the stored series: its step is there, with its t, and
-    it has one multiplier per constraint (tension, pressure, one per multiplier_ column)."""
+    it has one multiplier per constraint, by name: area (the tension), volume (-pressure;
+    not at a fixed pressure) and one per multiplier_ column."""
     missing = [k for k in SERIES_KEYS if k not in series]
     if missing:
         raise ResultError(f"{where}: the series lacks {', '.join(missing)}")
@@ -642,10 +650,11 @@ def _check_against_series(where: str, c: dict, series: dict) -> None:
     if not np.isclose(t, c["t"], rtol=1e-12, atol=0.0):
         raise ResultError(f"{where} is corrupt (t = {c['t']!r}, but the series has t = "
                           f"{t!r} at step {c['step']})")
-    count = 2 + sum(k.startswith("multiplier_") for k in series)
-    if np.size(c["multipliers"]) != count:
+    names = ["area", *(["volume"] if volume else []),
+             *(k[len("multiplier_"):] for k in series if k.startswith("multiplier_"))]
+    if np.size(c["multipliers"]) != len(names):
         raise ResultError(f"{where} is corrupt ({np.size(c['multipliers'])} multipliers, "
-                          f"expected {count}, one per constraint)")
+                          f"expected {len(names)}, one per constraint: {', '.join(names)})")
 
 
 def _finite_numbers(value) -> bool:
