@@ -31,7 +31,7 @@ import numpy as np
 
 from .analysis.jumps import EXIT_CODES, JumpReport
 from .check import check_result
-from .config import Scene, scene_from_dict, scene_from_text, scene_to_dict
+from .config import Scene, scene_from_dict, scene_to_dict
 from .errors import ResultError
 
 #: interface widths of the levels, relative to the stored state's
@@ -238,7 +238,7 @@ def _reusable(directory: Path, scene: Scene) -> bool:
 
     try:
         res = load_result(directory)
-        stored = scene_from_text(res.attrs["scene_toml"], str(res.path))
+        stored = res.scene()
     except Exception:
         return False
     return bool(res.summary.get("converged")) and scene_to_dict(stored) == scene_to_dict(scene)
@@ -280,7 +280,7 @@ def certify(directory: str | Path, factors: tuple[float, ...] = FACTORS,
                   f"{list(sc.grid.cells)}, about {cost:.2f} s a step", file=stream)
         print(f"  estimate: up to {total:.0f} s (at most the stored run's {stored_steps} "
               "steps per level from the warm start)", file=stream)
-    state0 = np.asarray(res.checkpoint["state"], float)
+    state0 = np.asarray(res.state(), float)
     for f, sc in plans:
         out = directory / "refine" / f"w{f:.4f}"
         t0 = time.perf_counter()

@@ -44,7 +44,7 @@ def check_result(
     if time is None and snapshot is None:
         if res.checkpoint is None:
             raise ResultError(f"{res.path}: holds no final state")
-        state = np.asarray(res.final_state, float)
+        state = np.asarray(res.state(), float)
         step = int(_checkpoint_number(res, "step"))
         label = f"final state (step {step}, t = {_checkpoint_number(res, 't'):.6g})"
     else:
@@ -119,7 +119,6 @@ def _series_row(res, step: int) -> dict[str, float]:
 
 
 def _check_sharp_result(directory, res, time, snapshot, band) -> JumpReport:
-    from .config import scene_from_text
     from .errors import UsageError
     from .sharp.scene import case_of
     from .sharp.scene import load_result as load_sharp
@@ -128,7 +127,7 @@ def _check_sharp_result(directory, res, time, snapshot, band) -> JumpReport:
         raise UsageError("a sharp result has no time axis; use --snapshot N for a "
                          "continuation point")  # fmt: skip
     data = load_sharp(directory)
-    scene = scene_from_text(res.attrs["scene_toml"], str(res.path))
+    scene = res.scene()
     case = case_of(scene)
     if case not in ("closed", "two-phase"):
         raise UsageError(f"the jump check covers closed and two-phase sharp results, not "

@@ -36,6 +36,7 @@ import numpy as np
 from .config import Scene, load_scene
 from .errors import ConfigError, ResultError, UsageError
 from .io.atomic import atomic_path, write_json
+from .io.results import Result
 
 FORMAT = "phasefield-vesicle-snapshot/1"
 DEFAULT_DIR = Path("tests") / "regression" / "snapshots"
@@ -229,8 +230,19 @@ def brief_run(config: str | Path, overrides: Iterable[str]) -> tuple[dict, np.nd
         summary = run(scene, Path(tmp) / "run", progress=False)
         state = None
         if scene.scene.model != "sharp":
-            state = np.asarray(load_result(Path(tmp) / "run").final_state)
+            state = np.asarray(load_result(Path(tmp) / "run").state())
     return summary, state, scene
+
+
+def compare_result(snapshot: str | Path | Snapshot, result: Result) -> list[str]:
+    """Readable differences between a stored snapshot and a stored run (a
+    :class:`~phasefield_vesicle.io.results.Result`, e.g. of the snapshot's brief run):
+    its summary's figures and its final state (``Result.state``), downsampled as the
+    snapshot's. Figures that are not finite read back from summary.json as None."""
+    snap = snapshot if isinstance(snapshot, Snapshot) else load_snapshot(snapshot)
+    model = snap.meta.get("model", "phase-field")
+    fields = None if model == "sharp" else downsample(result.state())
+    return compare(snap.meta["figures"], figures(result.summary), snap.fields, fields, model)
 
 
 def figures(summary: dict) -> dict:
@@ -458,6 +470,7 @@ __all__ = [
     "brief_overrides",
     "check_snapshot",
     "compare",
+    "compare_result",
     "format_report",
     "load_snapshot",
     "make_snapshot",

@@ -324,7 +324,11 @@ class Snapshots(Sequence):
 
 @dataclass
 class Result:
-    """A stored run, read back (snapshots read lazily)."""
+    """A stored run, read back (snapshots read lazily). It is what every reader of a
+    run starts from: :meth:`scene` (the stored scene), :meth:`grid_backend` (the grid
+    the states live on), :attr:`coordinates` (its axes), :meth:`state` (a snapshot or
+    the final state); plots, movies, check, --resume and the regression harness take
+    them from here instead of rebuilding them from the stored attributes."""
 
     path: Path
     attrs: dict
@@ -352,6 +356,12 @@ class Result:
         if not -n <= snapshot < n:
             raise ResultError(f"{self.path}: no snapshot {snapshot} (it holds {n})")
         return np.asarray(self.snapshots[snapshot])
+
+    @property
+    def coordinates(self) -> dict[str, np.ndarray]:
+        """The stored grid's axes by name (r, z or x, y, z), as the states' cells lie."""
+        names = AXES.get(self.attrs.get("geometry", self.grid.get("geometry")), ())
+        return {name: np.asarray(self.grid[f"axis_{i}"]) for i, name in enumerate(names)}
 
     def grid_backend(self):
         """The grid the states live on (grids/: cylindrical or Cartesian backend)."""

@@ -120,27 +120,28 @@ def _surface_frame(grid, state: np.ndarray, two_phase: bool):
 
 
 def _frames(result: Result, max_frames: int) -> list[Frame]:
-    states = result.snapshots
-    if states is None or len(states) == 0:
+    """The frames of at most ``max_frames`` snapshots, evenly spread; only those states
+    are read (``Result.state``), on the result's grid (``Result.grid_backend``)."""
+    n = 0 if result.snapshots is None else len(result.snapshots)
+    if n == 0:
         raise ResultError(f"{result.path}: holds no snapshots to make a movie of")
-    states = np.asarray(states)
-    n = len(states)
     t_all = np.asarray(result.snapshot_t, dtype=float)
     steps = np.asarray(result.snapshot_step)
     if len(t_all) != n or len(steps) != n:
         raise ResultError(f"{result.path}: snapshots/t, step and state disagree in length")
     grid = result.grid_backend()
     fields = result.attrs.get("fields") or []
-    two_phase = "u" in fields and states.shape[1] > 1
-    if tuple(states.shape[2:]) != tuple(grid.shape):
-        raise ResultError(f"{result.path}: snapshots of shape {states.shape[2:]} on a grid "
-                          f"of {tuple(grid.shape)} cells")
     series = result.series
     s_step = np.asarray(series.get("step", []))
     s_energy = np.asarray(series.get("energy", []), dtype=float)
     picks = np.unique(np.round(np.linspace(0, n - 1, min(n, max(int(max_frames), 1)))))
     frames = []
     for i in picks.astype(int):
+        state = result.state(int(i))
+        if tuple(state.shape[1:]) != tuple(grid.shape):
+            raise ResultError(f"{result.path}: snapshots of shape {state.shape[1:]} on a "
+                              f"grid of {tuple(grid.shape)} cells")
+        two_phase = "u" in fields and state.shape[0] > 1
         energy = float("nan")
         if len(s_step) == len(s_energy) and len(s_step):
             j = np.flatnonzero(s_step == steps[i])
@@ -149,10 +150,10 @@ def _frames(result: Result, max_frames: int) -> list[Frame]:
         frame = Frame(int(i), float(t_all[i]), int(steps[i]), energy, [], [])
         try:
             if grid.geometry == "axisymmetric":
-                frame.curves, frame.colours = _axisymmetric_frame(grid, states[i], two_phase)
+                frame.curves, frame.colours = _axisymmetric_frame(grid, state, two_phase)
             else:
                 frame.verts, frame.faces, frame.vertex_values = _surface_frame(
-                    grid, states[i], two_phase)
+                    grid, state, two_phase)
         except ValueError:  # no phi = 0 surface in this frame (e.g. it left the box)
             pass
         frames.append(frame)
@@ -333,11 +334,12 @@ def _resample(curve: np.ndarray, vals: np.ndarray, n: int):
 
 
 def _scene_name(result: Result) -> str:
-    import tomllib
+    """The stored scene's name (``Result.scene``), or the directory's if it has none."""
+    from ..errors import ConfigError
 
     try:
-        return str(tomllib.loads(result.attrs.get("scene_toml", ""))["scene"]["name"])
-    except (tomllib.TOMLDecodeError, KeyError, TypeError):
+        return str(result.scene().name)
+    except (ResultError, ConfigError):
         return result.path.parent.name
 
 

@@ -22,7 +22,8 @@ def plain(text: object) -> str:
 def meridian_axes(ax, result: Result, state: np.ndarray, title: str = "") -> None:
     """phi on the (r, z) half-plane mirrored to -r, with the phi = 0 meridian: black for
     one phase, coloured by the composition u (with a colourbar) for two."""
-    r, z = result.grid["axis_0"], result.grid["axis_1"]
+    axes = result.coordinates
+    r, z = axes["r"], axes["z"]
     phi = state[0]
     rr = np.concatenate([-r[::-1], r])
     full = np.concatenate([phi[::-1], phi], axis=0)
@@ -149,7 +150,7 @@ def plot_snapshots(directory: str | Path, count: int, out: str | Path | None = N
     three_d = result.attrs.get("geometry") == "3d"
     fig = plt.figure(figsize=(3.2 * len(picks), 3.6))
     for n, i in enumerate(picks):
-        state = np.asarray(result.snapshots[i], dtype=float)
+        state = np.asarray(result.state(int(i)), dtype=float)
         title = f"t = {result.snapshot_t[i]:.3g}"
         if three_d:
             ax = fig.add_subplot(1, len(picks), n + 1, projection="3d")
@@ -176,7 +177,7 @@ def plot_result(directory: str | Path, out: str | Path | None = None) -> Path:
         plot_sharp(directory, out)
         return out
     out = Path(out) if out else directory / "shape.png"
-    state = result.final_state
+    state = result.state()
     summ = result.summary
     title = (f"{plain(str(summ.get('scene', '')))}  E(phi = 0) = "
              f"{_figure(summ.get('energy'))}, v = {_figure(summ.get('reduced_volume'))}")

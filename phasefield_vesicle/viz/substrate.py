@@ -10,15 +10,14 @@ from ..io.results import Result
 def substrate_plane(result: Result) -> tuple[int, float] | None:
     """(axis, height) of the scene's substrate (axis 0, 1, 2 = x, y, z; the axisymmetric
     grid's is z), or None without one; the default height is re-derived from the
-    initial shape as scene.py does."""
-    from ..config import scene_from_text
+    initial shape as scene.py does (the scene is the result's, ``Result.scene``)."""
     from ..scene import substrate_axis, substrate_height
     from ..shapes import initial_meridian
 
     text = result.attrs.get("scene_toml")
     if not text or "[substrate]" not in str(text):
         return None
-    scene = scene_from_text(str(text), "<stored scene>")
+    scene = result.scene()
     if scene.substrate is None:
         return None
     m = scene.membrane
