@@ -1,6 +1,10 @@
-"""The driver: time loop, records, stop rules, progress, results.
+"""The controller: the time loop, and the summary of a run.
 
-A run advances the scene's gradient flow until a stop rule fires:
+The loop (:func:`run_imex`; the explicit stepper's in dynamics/explicit.py) steps and
+hands every accepted state to the :class:`Recorder`, whose trackers (trackers/) watch
+it: guards, measures, pinch-off, topology, stop rules, storage, progress
+(docs/numerics.md, "The time loop"). A run advances the scene's gradient flow until a
+stop rule fires:
 
 * ``steady state``: the relative dissipation rate ||G_proj||^2 / E_scale of the
   constrained flow (dynamics/imex.py: ``equilibrium_multipliers``) is below the scene's
@@ -40,7 +44,6 @@ from .trackers import (
     StopRules,
     Storage,
     TopologyWatch,
-    Tracker,
     Trackers,
     WallGuard,
     relative_rate,
@@ -58,15 +61,14 @@ class Recorder:
         self.clock = progress.clock
         self.events = Events()
         self.measures = Measures(setup)
-        watchers: list[Tracker] = [
+        self.trackers = Trackers([
             self.clock, self.events, FiniteGuard(), WallGuard(setup.grid), self.measures,
             PinchWatch(setup, self.events), TopologyWatch(setup, self.events),
             StopRules(setup.scene, self.clock, self.events),
-        ]
-        self.trackers = Trackers(watchers)
-        if writer is not None:
-            self.trackers.trackers.append(Storage(writer, setup.scene, self.trackers.saved))
-        self.trackers.trackers.append(progress)
+        ])
+        if writer is not None:  # the checkpoint holds every tracker's counters
+            self.trackers.append(Storage(writer, setup.scene, self.trackers.saved))
+        self.trackers.append(progress)
         self.last: Step | None = None
 
     def restore(self, checkpoint: dict) -> None:

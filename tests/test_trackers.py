@@ -52,7 +52,7 @@ def test_the_recorder_hands_each_step_to_the_trackers_in_order(prolate):
         def handle(self, step: Step) -> None:
             seen.append((step.step, step.rate))
 
-    rec.trackers.trackers.append(Watch())
+    rec.trackers.append(Watch())
     setup = rec.setup
     ev = setup.model.evaluate(setup.state)
     for n in range(4):

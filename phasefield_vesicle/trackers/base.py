@@ -94,6 +94,10 @@ class Trackers:
     def __iter__(self) -> Iterator[Tracker]:
         return iter(self.trackers)
 
+    def append(self, tracker: Tracker) -> None:
+        """Watch with ``tracker`` too, after the others."""
+        self.trackers.append(tracker)
+
     def restore(self, checkpoint: dict) -> None:
         for tracker in self:
             tracker.restore(checkpoint)
