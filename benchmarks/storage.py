@@ -85,7 +85,7 @@ def new_writer(directory: Path, n: int) -> ResultWriter:
 
 
 def write(writer, step: int, state: np.ndarray) -> tuple[float, float]:
-    """One snapshot as run.Recorder stores it: the snapshot, then the checkpoint and a
+    """One snapshot as trackers.Storage stores it: the snapshot, then the checkpoint and a
     forced flush (a run flushes at most every 5 s unless a checkpoint is due).
     Returns the seconds of the two parts."""
     t0 = time.perf_counter()
