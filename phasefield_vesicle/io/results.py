@@ -318,7 +318,11 @@ class Snapshots(Sequence):
 
 @dataclass
 class Result:
-    """A stored run, read back (snapshots read lazily)."""
+    """A stored run, read back (snapshots read lazily). It is what every reader of a
+    run starts from: :meth:`scene` (the stored scene), :meth:`grid_backend` (the grid
+    the states live on), :attr:`coordinates` (its axes), :meth:`state` (a snapshot or
+    the final state); plots, movies, check, --resume and the regression harness take
+    them from here instead of rebuilding them from the stored attributes."""
 
     path: Path
     attrs: dict
@@ -346,6 +350,12 @@ class Result:
         if not -n <= snapshot < n:
             raise ResultError(f"{self.path}: no snapshot {snapshot} (it holds {n})")
         return np.asarray(self.snapshots[snapshot])
+
+    @property
+    def coordinates(self) -> dict[str, np.ndarray]:
+        """The stored grid's axes by name (r, z or x, y, z), as the states' cells lie."""
+        names = AXES.get(self.attrs.get("geometry", self.grid.get("geometry")), ())
+        return {name: np.asarray(self.grid[f"axis_{i}"]) for i, name in enumerate(names)}
 
     def grid_backend(self):
         """The grid the states live on (grids/: cylindrical or Cartesian backend)."""
@@ -562,7 +572,7 @@ def check_resumable(result: Result) -> None:
     if missing:
         raise ResultError(f"{where} is incomplete (missing {', '.join(missing)})")
     _check_loop_numbers(where, c)
-    _check_against_series(where, c, result.series)
+    _check_against_series(where, c, result.series, _holds_volume(result))
     cells = tuple(result.grid.get("cells", ()))
     fields = result.attrs.get("fields")
     state = np.asarray(c["state"])
@@ -618,9 +628,17 @@ def _check_loop_numbers(where: str, c: dict) -> None:
                           'expected a JSON list of {"event": NAME, ...} objects)')
 
 
-def _check_against_series(where: str, c: dict, series: dict) -> None:
+def _holds_volume(result: Result) -> bool:
+    """Whether the stored scene holds the volume by a constraint (not at a fixed
+    pressure, load.pressure)."""
+    load = result.scene().load
+    return load is None or load.pressure is None
+
+
+def _check_against_series(where: str, c: dict, series: dict, volume: bool = True) -> None:
     """The checkpoint is a row of the stored series: its step is there, with its t, and
-    it has one multiplier per constraint (tension, pressure, one per multiplier_ column)."""
+    it has one multiplier per constraint, by name: area (the tension), volume (-pressure;
+    not at a fixed pressure) and one per multiplier_ column."""
     missing = [k for k in SERIES_KEYS if k not in series]
     if missing:
         raise ResultError(f"{where}: the series lacks {', '.join(missing)}")
@@ -636,10 +654,11 @@ def _check_against_series(where: str, c: dict, series: dict) -> None:
     if not np.isclose(t, c["t"], rtol=1e-12, atol=0.0):
         raise ResultError(f"{where} is corrupt (t = {c['t']!r}, but the series has t = "
                           f"{t!r} at step {c['step']})")
-    count = 2 + sum(k.startswith("multiplier_") for k in series)
-    if np.size(c["multipliers"]) != count:
+    names = ["area", *(["volume"] if volume else []),
+             *(k[len("multiplier_"):] for k in series if k.startswith("multiplier_"))]
+    if np.size(c["multipliers"]) != len(names):
         raise ResultError(f"{where} is corrupt ({np.size(c['multipliers'])} multipliers, "
-                          f"expected {count}, one per constraint)")
+                          f"expected {len(names)}, one per constraint: {', '.join(names)})")
 
 
 def _finite_numbers(value) -> bool:
