@@ -62,7 +62,7 @@ def describe(scene: Scene) -> str:
     refusal = memory_refusal(scene, cells)
     if refusal is not None:
         return "\n".join([*head, f"  grid: cells {list(cells)}",
-                          f"  memory: about {memory_estimate(scene, cells) / 2**30:.1f} GiB "
+                          f"  memory: about {memory_estimate(scene, cells) / 2**30:.3g} GiB "
                           "at least: too large to run here",
                           f"  run would refuse it: grid.cells: {refusal}"])
     setup = build(scene)

@@ -75,7 +75,10 @@ def derived_cells(scene: Scene, box: tuple[float, ...] | None, meridian: np.ndar
 
     h = narrowest_width(scene) / width_in_cells
     lengths = box if box is not None else shape_extent(scene, meridian)
-    return tuple(next_fast_len(max(4, math.ceil(b / h - 1e-9)), real=True) for b in lengths)
+    counts = (max(4, math.ceil(b / h - 1e-9)) for b in lengths)
+    # beyond 2^31 a count is too many anyway (the memory refusal says so); scipy's
+    # next_fast_len takes a C long
+    return tuple(next_fast_len(n, real=True) if n < 2**31 else n for n in counts)
 
 
 #: bytes a run holds per cell and field, at least: about 24 float64 arrays (state,
@@ -101,7 +104,7 @@ def memory_refusal(scene: Scene, cells: tuple[int, ...]) -> str | None:
         return None
     fit = have / (need / math.prod(cells))
     return (f"{list(cells)} ({math.prod(cells):.3g} cells) needs at least "
-            f"{need / 2**30:.1f} GiB, more than this machine's {have / 2**30:.1f} GiB; "
+            f"{need / 2**30:.3g} GiB, more than this machine's {have / 2**30:.1f} GiB; "
             f"about {fit:.3g} cells fit (fewer cells, or a wider interface width)")
 
 

@@ -90,3 +90,15 @@ def test_a_grid_too_large_for_memory_is_refused_and_plan_prints_the_estimate(cap
     assert main(["plan", *sets]) == 0
     out = capsys.readouterr().out
     assert "too large to run here" in out and "GiB" in out
+
+
+def test_a_width_that_derives_more_cells_than_a_c_long_is_refused_not_an_overflow(capsys):
+    """phases.interface_width = 1.2e-38 (found by hypothesis): the derived counts pass
+    2^63, beyond scipy's next_fast_len; plan prints the estimate, run refuses it."""
+    from phasefield_vesicle.cli import main
+
+    tiny = ["phases.interface_width=1.1754943508222875e-38"]
+    with pytest.raises(ConfigError, match=r"grid\.cells: .* GiB"):
+        build(load_scene(builtin_config("budding"), tiny))
+    assert main(["plan", "budding", "--set", tiny[0]]) == 0
+    assert "too large to run here" in capsys.readouterr().out
