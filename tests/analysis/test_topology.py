@@ -138,7 +138,7 @@ def test_a_3d_domain_that_buds_off_stops_with_a_topology_event(tmp_path):
     """The issue's 3D case: a domain of phase A (15 % of the area) at the pole of a
     prolate vesicle, line tension 8, buds and its neck closes: the bud becomes a separate
     vesicle (two spheres, Euler characteristic 2 + 2) and the domain boundary is gone
-    (about 1400 steps, 6 minutes on 2 cores; docs/faults.md)."""
+    (1385 steps; 17 minutes on the 2 loaded cores, docs/faults.md)."""
     data = {"scene": {"name": "bud-off-3d", "geometry": "3d"},
             "membrane": {"initial": "prolate", "reduced_volume": 0.85},
             "phases": {"fraction": 0.15, "line_tension": 8.0, "interface_width": 0.14},
