@@ -176,7 +176,7 @@ def cmd_export(args) -> int:
 def cmd_snapshot(args) -> int:
     from .regression import DEFAULT_DIR, make_snapshot
 
-    for path in make_snapshot(args.config, args.set or (), args.dir or DEFAULT_DIR,
+    for path in make_snapshot(scene_path(args.config), args.set or (), args.dir or DEFAULT_DIR,
                               steps=args.steps, update=args.update):
         print(path)
     return 0
@@ -334,7 +334,7 @@ def parser() -> argparse.ArgumentParser:
 
     sn = sub.add_parser("snapshot", help="store a regression snapshot of a brief run of a "
                         "scene (tests/regression/snapshots/NAME.json, .npz)")
-    sn.add_argument("config", help="scene TOML")
+    sn.add_argument("config", help="scene TOML, or the name of a shipped scene")
     sn.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE",
                     help="override a key (repeatable; stored in the snapshot)")
     sn.add_argument("--dir", help="where to store it (default: tests/regression/snapshots)")

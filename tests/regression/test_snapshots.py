@@ -228,3 +228,12 @@ def test_cli_snapshot(tmp_path, capsys):
     assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == stored
     assert cli.main([*base, "--steps", "3", "--update"]) == 0
     assert json.loads((tmp_path / "default.json").read_text())["figures"]["steps"] == 3
+
+
+def test_cli_snapshot_of_a_shipped_scene_by_name(tmp_path, capsys, monkeypatch):
+    from phasefield_vesicle import cli
+
+    monkeypatch.chdir(tmp_path)  # no file called 'default' here: the shipped scene
+    assert cli.main(["snapshot", "default", "--dir", str(tmp_path / "s"), "--steps", "2"]) == 0
+    assert [Path(p).name for p in capsys.readouterr().out.split()] == ["default.json",
+                                                                       "default.npz"]
