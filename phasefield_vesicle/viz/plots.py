@@ -123,8 +123,8 @@ def surface_axes(ax, result: Result, state: np.ndarray, title: str = "") -> None
 def energy_axes(ax, result: Result) -> None:
     s = result.series
     t, e = s.get("t"), s.get("energy")
-    if t is None or len(t) < 2:
-        ax.text(0.5, 0.5, "no time series", ha="center", transform=ax.transAxes)
+    if t is None or e is None or len(t) < 2:
+        ax.text(0.5, 0.5, "no energy series", ha="center", transform=ax.transAxes)
         return
     keep = t > 0
     ax.semilogx(t[keep], e[keep], "C0.-", ms=3, label="E (diffuse)")

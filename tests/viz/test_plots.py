@@ -55,3 +55,16 @@ def test_plot_of_a_summary_with_a_damaged_figure(scene_factory, tmp_path):
     path = tmp_path / "summary.json"
     path.write_text(json.dumps({**json.loads(path.read_text()), "energy": "lots"}))
     assert mpimg.imread(plot_result(tmp_path)).std() > 0.05
+
+
+def test_plot_of_a_result_without_its_energy_series(scene_factory, tmp_path):
+    """A result whose series/energy was deleted (benchmarks/fuzz.py, seed 23, trial
+    2102: a TypeError in the relaxation panel) still plots its shape."""
+    import h5py
+
+    scene = scene_factory("axisymmetric", (40, 80), eps=0.1, grid={"box": [1.6, 3.2]},
+                          dynamics={"max_steps": 2})
+    run(scene, tmp_path)
+    with h5py.File(tmp_path / "result.h5", "a") as f:
+        del f["series"]["energy"]
+    assert mpimg.imread(plot_result(tmp_path)).std() > 0.05
