@@ -47,7 +47,10 @@ def _figure(value) -> str:
     """A summary number for a title, '?' where the summary holds none (or something else)."""
     if isinstance(value, bool) or not isinstance(value, int | float):
         return "?"
-    return f"{value:.4f}"
+    try:
+        return f"{float(value):.4f}"
+    except OverflowError:  # an integer beyond the floats
+        return "?"
 
 
 def composition_meridian(ax, grid, state: np.ndarray) -> None:

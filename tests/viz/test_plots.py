@@ -44,16 +44,18 @@ def test_two_phase_meridian_is_coloured_by_composition(scene_factory, tmp_path):
     plt.close(fig)
 
 
-def test_plot_of_a_summary_with_a_damaged_figure(scene_factory, tmp_path):
-    """A summary whose energy is text (found by benchmarks/fuzz.py, seed 23, trial 4327:
-    a ValueError in the title) still plots, the figure shown as '?'."""
+@pytest.mark.parametrize("energy", ["lots", 10**400])
+def test_plot_of_a_summary_with_a_damaged_figure(scene_factory, tmp_path, energy):
+    """A summary whose energy is text or an integer beyond the floats (found by
+    benchmarks/fuzz.py, seed 23, trial 4327: a ValueError in the title; seed 24, trial
+    9697: an OverflowError) still plots, the figure shown as '?'."""
     import json
 
     scene = scene_factory("axisymmetric", (40, 80), eps=0.1, grid={"box": [1.6, 3.2]},
                           dynamics={"max_steps": 2})
     run(scene, tmp_path)
     path = tmp_path / "summary.json"
-    path.write_text(json.dumps({**json.loads(path.read_text()), "energy": "lots"}))
+    path.write_text(json.dumps({**json.loads(path.read_text()), "energy": energy}))
     assert mpimg.imread(plot_result(tmp_path)).std() > 0.05
 
 
