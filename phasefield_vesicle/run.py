@@ -245,57 +245,59 @@ def run(scene: Scene, out_dir: str | Path | None = None, progress: bool | None =
     setup = build(scene)
     if state is not None:
         setup.state = np.array(state, dtype=float)
-    writer = None
-    if out_dir is not None:
-        attrs, info = result_attrs(setup)
-        writer = ResultWriter(Path(out_dir), attrs, info, overwrite=overwrite,
-                              resume=resume is not None)
-    show = scene.output.progress if progress is None else progress
-    rec = Recorder(setup, writer, Progress(show, scene.dynamics.t_end, scene.dynamics.tolerance))
-    start = None
-    if resume is not None:
-        start = resume.checkpoint
-        if writer is not None:
-            writer.restore(resume)
-        rec.restore(start)
-    if scene.dynamics.stepper == "explicit":
-        from .dynamics.explicit import run_explicit
+    with signals.stop_requests():  # from the first write on (the writer's grid file)
+        writer = None
+        if out_dir is not None:
+            attrs, info = result_attrs(setup)
+            writer = ResultWriter(Path(out_dir), attrs, info, overwrite=overwrite,
+                                  resume=resume is not None)
+        show = scene.output.progress if progress is None else progress
+        rec = Recorder(setup, writer,
+                       Progress(show, scene.dynamics.t_end, scene.dynamics.tolerance))
+        start = None
+        if resume is not None:
+            start = resume.checkpoint
+            if writer is not None:
+                writer.restore(resume)
+            rec.restore(start)
+        if scene.dynamics.stepper == "explicit":
+            from .dynamics.explicit import run_explicit
 
-        driver = run_explicit
-    else:
-        driver = run_imex
-    try:
-        summary = _drive(driver, setup, rec, start, out_dir)
-    finally:
-        if writer is not None:
-            writer.close()  # the directory lock
+            driver = run_explicit
+        else:
+            driver = run_imex
+        try:
+            summary = _drive(driver, setup, rec, start, out_dir)
+        finally:
+            if writer is not None:
+                writer.close()  # the directory lock
     return (summary, rec.last.state) if return_state else summary
 
 
 def _drive(driver, setup: Setup, rec: Recorder, start: dict | None, out_dir) -> dict:
     """Run the loop; a failed or interrupted run still stores its last state. SIGINT and
-    SIGTERM are acted on between steps, never inside a write (signals.py)."""
-    with signals.stop_requests():
-        try:
-            reason, extra = driver(setup, rec, start)
-        except RunFailed as err:
-            if rec.last is not None:
-                rec.finish(f"failed: {err}", rec.clock.elapsed(), {})
-            raise
-        except Interrupted as err:
-            if rec.last is not None:
-                rec.finish(f"interrupted ({err.name})", rec.clock.elapsed(), {})
-            raise _interrupted(err, rec, out_dir) from None
-        except KeyboardInterrupt:  # raised by a caller's own handler: the same, re-raised
-            if rec.last is not None:
-                rec.finish("interrupted (SIGINT)", rec.clock.elapsed(), {})
-            raise
-        summary = rec.finish(reason, rec.clock.elapsed(), extra)
-        try:
-            signals.check()  # a signal while the run was finishing: report it all the same
-        except Interrupted as err:
-            raise Interrupted(err.signum, f"{err.name} arrived as the run finished: the "
-                              f"result in {out_dir} is complete ({reason})") from None
+    SIGTERM (noted since :func:`run` entered ``signals.stop_requests``) are acted on
+    between steps, never inside a write (signals.py)."""
+    try:
+        reason, extra = driver(setup, rec, start)
+    except RunFailed as err:
+        if rec.last is not None:
+            rec.finish(f"failed: {err}", rec.clock.elapsed(), {})
+        raise
+    except Interrupted as err:
+        if rec.last is not None:
+            rec.finish(f"interrupted ({err.name})", rec.clock.elapsed(), {})
+        raise _interrupted(err, rec, out_dir) from None
+    except KeyboardInterrupt:  # raised by a caller's own handler: the same, re-raised
+        if rec.last is not None:
+            rec.finish("interrupted (SIGINT)", rec.clock.elapsed(), {})
+        raise
+    summary = rec.finish(reason, rec.clock.elapsed(), extra)
+    try:
+        signals.check()  # a signal while the run was finishing: report it all the same
+    except Interrupted as err:
+        raise Interrupted(err.signum, f"{err.name} arrived as the run finished: the "
+                          f"result in {out_dir} is complete ({reason})") from None
     return summary
 
 

@@ -70,4 +70,28 @@ def signals_raise() -> Iterator[None]:
         yield
 
 
-__all__ = ["check", "signals_raise", "stop_requests"]
+@contextlib.contextmanager
+def deferred() -> Iterator[None]:
+    """Within (a write, io/atomic.py): SIGINT and SIGTERM wait for the block to end, then
+    act as the handlers around it do (raised at once after it, or noted inside
+    :func:`stop_requests`). A signal raised inside a write would abandon it half-way, or
+    land in a cleanup callback of h5py's, where Python prints "Exception ignored" and
+    swallows it."""
+    if (threading.current_thread() is not threading.main_thread()
+            or signal.getsignal(signal.SIGINT) is _note):
+        yield  # a run's time loop only notes them anyway
+        return
+    held: list[int] = []
+    old = {s: signal.getsignal(s) for s in SIGNALS}
+    for s in SIGNALS:
+        signal.signal(s, lambda signum, frame: held.append(signum))
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h if h is not None else signal.SIG_DFL)
+        if held:
+            signal.raise_signal(held[0])
+
+
+__all__ = ["check", "deferred", "signals_raise", "stop_requests"]

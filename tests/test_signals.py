@@ -216,3 +216,30 @@ def test_signal_campaign(tmp_path):
     print(f"signal campaign (seed {seed}):")
     for k, v in sorted(counts.items()):
         print(f"  {k}: {v}")
+
+
+def test_a_signal_inside_an_atomic_write_waits_for_the_rename(tmp_path):
+    """Outside a run's loop (a resume's set-up writes, the summary of its legs) a SIGTERM
+    raises Interrupted, but only once the write is complete: the file is renamed, no
+    temporary file is left (before, it could be raised inside h5py's cleanup, printed as
+    "Exception ignored" and swallowed)."""
+    import h5py
+
+    from phasefield_vesicle import signals
+    from phasefield_vesicle.errors import Interrupted
+    from phasefield_vesicle.io.atomic import atomic_path
+
+    path = tmp_path / "a.h5"
+    with signals.signals_raise(), pytest.raises(Interrupted):
+        with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
+            signal.raise_signal(signal.SIGTERM)
+            f["x"] = np.arange(3)
+    with h5py.File(path, "r") as f:
+        assert f["x"][()].tolist() == [0, 1, 2]
+    assert list(tmp_path.iterdir()) == [path]
+    with signals.stop_requests():  # inside a run: noted for the loop, as before
+        with atomic_path(path) as tmp:
+            tmp.write_text("x")
+            signal.raise_signal(signal.SIGINT)
+        with pytest.raises(Interrupted, match="SIGINT"):
+            signals.check()

@@ -13,23 +13,27 @@ from typing import Any
 
 import numpy as np
 
+from .. import signals
+
 
 @contextlib.contextmanager
 def atomic_path(path: str | Path) -> Iterator[Path]:
-    """Yield a temporary path beside ``path``; rename it over ``path`` on success."""
+    """Yield a temporary path beside ``path``; rename it over ``path`` on success. A
+    SIGINT or SIGTERM waits until the file is renamed (or removed), signals.deferred."""
     path = Path(path)
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        yield tmp
-        if pause := os.environ.get("PHASEFIELD_VESICLE_TEST_WRITE_PAUSE"):
-            time.sleep(float(pause))  # test hook: a signal can land inside the write
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-        _sync_directory(path.parent)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    with signals.deferred():
+        try:
+            yield tmp
+            if pause := os.environ.get("PHASEFIELD_VESICLE_TEST_WRITE_PAUSE"):
+                time.sleep(float(pause))  # test hook: a signal can land inside the write
+            with open(tmp, "rb+") as fh:
+                os.fsync(fh.fileno())
+            os.replace(tmp, path)
+            _sync_directory(path.parent)
+        finally:
+            if tmp.exists():
+                tmp.unlink()
 
 
 def _sync_directory(directory: Path) -> None:
