@@ -11,8 +11,10 @@ u = U / w the potential's shape (model/substrate.py); the end moment sqrt2 is th
 field's curvature, the contact condition (A5). The attached part costs -1 per length
 and the free parabola +1 - 2 = -1, so E_min + L = I[u] is the excess of the boundary
 layer, the O(ell^(1/2)) term w a I of the energy per contact-line length. This script
-finds the barrier height b that zeroes I and shows that the result does not depend on
-the repulsion beta / w (the attached membrane's dip stays above the repulsion).
+finds the barrier height b that zeroes I, shows that the result does not depend on
+the repulsion beta / w (the attached membrane's dip stays above the repulsion), and
+measures the far field that the outer solution sees (A11): the plane offset Z_v
+(model/substrate.py OUTER_PLANE) and where the profile crosses Z = 1/2 and Z = 1.
 
     PYTHONPATH=. python benchmarks/adhesion_inner.py
 """
@@ -80,6 +82,19 @@ def main() -> None:
         print(f"beta/w = {beta:6.1f}: I = {i:+.2e}, lowest Z = {z.min():.4f}")
     for n in (800, 3200):
         print(f"n = {n}: I = {excess(b_star, n=n)[0]:+.2e}")
+    # the far field beyond Z = 1: u = 0 there, so Z^(4) = 0 and Z'' -> sqrt2, exactly the
+    # parabola Z = (X - X_v)^2 / sqrt2 + Z_v, the outer solution's contact line (A11)
+    for n in (1600, 3200):
+        x, z = np.linspace(0.0, 16.0, n + 1), excess(b_star, n=n)[1]
+        c = np.polyfit(x[z > 1.2], z[z > 1.2], 2)
+        xv = -c[1] / (2 * c[0])
+        one = np.nonzero(z <= 1.0)[0][-1]
+        half = np.nonzero(z <= 0.5)[0][-1]
+        x1 = np.interp(1.0, z[one:one + 2], x[one:one + 2])
+        xh = np.interp(0.5, z[half:half + 2], x[half:half + 2])
+        print(f"n = {n}: far field Z'' = {2 * c[0]:.6f} (sqrt2 = {np.sqrt(2):.6f}), "
+              f"Z_v = {np.polyval(c, xv):+.5f}, X(Z = 1/2) - X_v = {xh - xv:.5f}, "
+              f"X(Z = 1) - X_v = {x1 - xv:.5f}, lowest Z = {z.min():+.5f}")
 
 
 if __name__ == "__main__":

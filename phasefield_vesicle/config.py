@@ -456,7 +456,9 @@ class LoadSection:
     )
     pole_height: float | None = key(
         None, doc="hold the top pole (on the axis) at this height above the substrate "
-        "plane, or above z = 0 without a substrate; the multiplier is the pole force F "
+        "plane (the outer solution's plane, 0.129 x substrate.range below the attached "
+        "membrane: the sharp shape's height, docs/theory.md A12), or above z = 0 without "
+        "a substrate; the multiplier is the pole force F "
         "(summary: pole_force = F / (2 pi k / R0), the sharp solver's Fbar, eq. 51; > 0 "
         "pulls away from the substrate); axisymmetric only", unit="R0", low=0.0,
         high=1e3, low_open=True,

@@ -16,7 +16,7 @@ from .model.constraints import CentreConstraint, PhaseAreaConstraint
 from .model.gaussian import GaussianTerm
 from .model.line import LineTerm
 from .model.load import PoleHeightConstraint, PressureTerm
-from .model.substrate import SubstrateTerm
+from .model.substrate import OUTER_PLANE, SubstrateTerm
 from .shapes import MeridianDistance, cap_arclength, initial_meridian
 from .units import BENDING_CONSTANT, SQRT2
 
@@ -361,6 +361,8 @@ def apply_substrate_and_loads(scene: Scene, grid: GridBackend, model: Model,
     if ld.pole_height is None:
         return None
     target = base + ld.pole_height
+    if s is not None:  # the height above the outer solution's plane (docs/theory.md, A12)
+        target += OUTER_PLANE * (s.range or RANGE_FACTOR * eps)
     top = float(meridian[:, 1].max())
     if abs(top - target) > eps:
         raise ConfigError(scene.source, "load.pole_height",

@@ -55,6 +55,11 @@ PHI_CLIP = 1.0 - 1e-15
 #: of the contact line's boundary layer (docs/theory.md, eq. A8;
 #: benchmarks/adhesion_inner.py computes it)
 B_STAR = 2.4323
+#: the contact line's inner solution at B_STAR and beta / w = 25 (benchmarks/adhesion_inner.py,
+#: docs/theory.md A11): beyond the centre height ell it is the parabola
+#: z / ell = (X - X_v)^2 / sqrt2 + OUTER_PLANE (X = x / a, A4), so the outer (sharp)
+#: solution it matches rests on the plane OUTER_PLANE * ell below the attached membrane
+OUTER_PLANE = -0.12928
 
 
 def smoothstep5(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
