@@ -30,14 +30,14 @@ from phasefield_vesicle.run import run
 
 
 def scene(geometry: str, eps: float, cells: list[int], box: list[float], w: float,
-          tolerance: float):
+          tolerance: float, max_steps: int = 40000):
     return scene_from_dict({
         "scene": {"name": f"adhesion-{geometry}", "geometry": geometry},
         "membrane": {"initial": "sphere"},
         "grid": {"cells": cells, "interface_width": eps, "box": box},
         "substrate": {"adhesion": w, **({"normal": "z"} if geometry == "3d" else {})},
         "load": {"pressure": 0.0},
-        "dynamics": {"tolerance": tolerance, "max_steps": 40000,
+        "dynamics": {"tolerance": tolerance, "max_steps": max_steps,
                      **({"linear": "stabilized"} if geometry == "3d" else {})},
         "output": {"progress": False, "every": 500},
     })
@@ -66,17 +66,18 @@ def main() -> None:
     ap.add_argument("--box", type=float, nargs=2, default=[1.4, 2.9], help="[r_max, L_z]")
     ap.add_argument("--tolerance", type=float, default=1e-6)
     ap.add_argument("--from-cylinder", action="store_true")
+    ap.add_argument("--max-steps", type=int, default=40000)
     ap.add_argument("--runs", type=Path, required=True)
     args = ap.parse_args()
     (nr, nz), (rmax, lz) = args.cells, args.box
     cyl_dir, d3_dir = args.runs / "cylinder", args.runs / (
         "box-from-cylinder" if args.from_cylinder else "box-from-sphere")
     t0 = time.perf_counter()
-    cyl = run(scene("axisymmetric", args.eps, [nr, nz], [rmax, lz], args.w, args.tolerance),
-              cyl_dir, overwrite=True)
+    cyl = run(scene("axisymmetric", args.eps, [nr, nz], [rmax, lz], args.w, args.tolerance,
+                    args.max_steps), cyl_dir, overwrite=True)
     t_cyl = time.perf_counter() - t0
     sc3 = scene("3d", args.eps, [2 * nr, 2 * nr, nz], [2 * rmax, 2 * rmax, lz], args.w,
-                args.tolerance)
+                args.tolerance, args.max_steps)
     state = None
     if args.from_cylinder:
         from phasefield_vesicle.scene import build

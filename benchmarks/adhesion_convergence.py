@@ -247,6 +247,9 @@ def main() -> None:
             if height is not None and args.plane == "attached":
                 held = height - OUTER_PLANE * eps  # its target: the plane + height
             if args.analyse:
+                if not (out / "summary.json").exists():
+                    print(f"no stored run {out}: skipped", flush=True)
+                    continue
                 s = load_result(out).summary
             else:
                 s = phase_field(w, eps, held, tuple(args.box), out, args.width_in_cells)

@@ -15,7 +15,10 @@ which is the height of the top pole for a vesicle that is interior from z_c up t
 pole (the profile's odd part integrates to zero). It is linear in phi, so its Hessian
 vanishes. At an equilibrium of E + mu Z, dE = -mu dZ: the vesicle is held by the force
 F = -mu along +z (F > 0 pulls the pole away from the substrate), the load whose energy
-is -F Z; in the sharp solver's units Fbar = F / (2 pi) (eq. 51).
+is -F Z; in the sharp solver's units Fbar = F / (2 pi) (eq. 51). With a substrate the
+target counts from the outer solution's plane, OUTER_PLANE ell below the attached
+membrane (scene.py; docs/theory.md A11-A12): the force is then read at the sharp
+shape's height, not 0.129 ell above it (dFbar/dZ ~ 1.4 made that an O(ell) error).
 """
 
 from __future__ import annotations
