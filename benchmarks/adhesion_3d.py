@@ -10,7 +10,10 @@ rotated about the axis; it runs to its own steady state (relative dissipation ra
 below the tolerance), and the summary's energies (bending of the phi = 0 surface plus
 the diffuse adhesion) are compared.
 
-    PYTHONPATH=. python benchmarks/adhesion_3d.py --eps 0.1 --cells 36 75 --from-cylinder \
+    PYTHONPATH=. python benchmarks/adhesion_3d.py --eps 0.1 --cells 41 75 --box 1.6 2.9 \
+        --from-cylinder --runs /work/runs/adhesion/3d
+    PYTHONPATH=. python benchmarks/adhesion_3d.py --eps 0.1 --cells 41 75 --box 1.6 2.9 \
+        --continue-from /work/runs/adhesion/3d/box-from-cylinder --tolerance 1e-4 \
         --runs /work/runs/adhesion/3d
 """
 
@@ -67,6 +70,9 @@ def main() -> None:
     ap.add_argument("--tolerance", type=float, default=1e-6)
     ap.add_argument("--from-cylinder", action="store_true")
     ap.add_argument("--max-steps", type=int, default=40000)
+    ap.add_argument("--continue-from", type=Path, default=None,
+                    help="start the box from the last stored state of this box run (its "
+                    "snapshot; the constraint targets are the scene's own, as before)")
     ap.add_argument("--runs", type=Path, required=True)
     args = ap.parse_args()
     (nr, nz), (rmax, lz) = args.cells, args.box
@@ -79,7 +85,11 @@ def main() -> None:
     sc3 = scene("3d", args.eps, [2 * nr, 2 * nr, nz], [2 * rmax, 2 * rmax, lz], args.w,
                 args.tolerance, args.max_steps)
     state = None
-    if args.from_cylinder:
+    if args.continue_from is not None:
+        stored = load_result(args.continue_from)
+        state = np.asarray(stored.state(-1))
+        d3_dir = args.runs / "box-continued"
+    elif args.from_cylinder:
         from phasefield_vesicle.scene import build
 
         state = rotate(cyl_dir, build(sc3).grid)[None]
@@ -87,10 +97,14 @@ def main() -> None:
     box = run(sc3, d3_dir, state=state, overwrite=True)
     t_box = time.perf_counter() - t0
     first = load_result(d3_dir).series["energy"][0]
+    start = "sphere"
+    if args.from_cylinder:
+        start = "cylinder"
+    if args.continue_from is not None:
+        start = f"continued from step {int(stored.snapshot_step[-1])} of {args.continue_from}"
     out = {
         "eps": args.eps, "w": args.w, "cells_cylinder": [nr, nz],
-        "cells_box": [2 * nr, 2 * nr, nz], "start": "cylinder" if args.from_cylinder
-        else "sphere",
+        "cells_box": [2 * nr, 2 * nr, nz], "start": start, "tolerance": args.tolerance,
     }
     for name, s, t in (("cylinder", cyl, t_cyl), ("box", box, t_box)):
         out[name] = {k: s[k] for k in ("energy", "energy_parts", "energy_diffuse", "area",
@@ -103,7 +117,7 @@ def main() -> None:
                                                  / cyl["energy_diffuse"] - 1.0)
     text = json.dumps(out, indent=2, default=float)
     print(text)
-    name = f"adhesion_3d_{out['start']}.json"
+    name = f"adhesion_3d_{start.split()[0]}.json"
     (Path(__file__).parent / "results" / name).write_text(text + "\n")
 
 

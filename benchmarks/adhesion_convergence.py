@@ -260,6 +260,8 @@ def main() -> None:
                     str(int(n)) for n in load_result(out).grid["cells"]),
                 "steps": s["steps"], "converged": s["converged"],
                 "energy": e["bending"] + e["adhesion"],
+                "energy_diffuse": s["energy_parts_diffuse"]["bending"]
+                + s["energy_parts_diffuse"]["adhesion"],
                 "energy_sharp": ref.parts["bending"] + ref.parts["adhesion"],
                 "tension": s["tension"], "tension_sharp": ref.tension,
                 "reduced_volume": s["reduced_volume"],
