@@ -103,6 +103,10 @@ def signal_run(args: list, out: Path, signum: int, *, in_write: bool, delay: flo
     assert "Traceback" not in err and "Exception ignored" not in err, err
     if proc.returncode == 0:
         return Outcome(0, err, "done")  # it finished before the signal
+    if proc.returncode == -signum and not err:
+        # the first milliseconds, before the interpreter ran any of the package's code:
+        # the signal's default action, with nothing written (finish() checks the rest)
+        return Outcome(proc.returncode, err, "starting")
     assert proc.returncode == 128 + signum, (proc.returncode, err)
     lines = [ln for ln in err.splitlines() if ln.strip() and "running scene" not in ln
              and "resuming" not in ln]
