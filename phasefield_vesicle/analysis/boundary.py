@@ -398,11 +398,18 @@ def one_sided_limits(
     spans=SPANS,
     degrees=DEGREES,
     k: tuple[float, float] | None = None,
+    materials: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None,
 ) -> tuple[Side, Side]:
     """One-sided limits of r z psi H kappa_nu kappa_tau K and dH/dnu at a boundary, by
     fits outside |x| > band (phase-field meridians, or cuts of a sharp one), for sides
     A and B. dH/dnu is the slope of the H fit, or, where the meridian carries the shear
     resultant L (sharp solutions), L / (k r) from the fit of L (eq. 20; ``k`` per side).
+
+    ``materials`` ((k, C, kG) of A, of B) with a phase-field meridian (``m.u`` set): H
+    and dH/dnu of side n are fitted from the moment field with the diffuse interpolation
+    of k, C, kG removed (:func:`moment_field`), which is smooth where H is not: the
+    tail of C(u) beyond the band, ~ [C] (1 - h(u)), would otherwise enter the fits with
+    a slope amplified by 2 sqrt2 / xi (docs/theory.md, "Certifying an equilibrium").
     """
     s_ext, raw_field, _ = _through_poles(m)
     x = loc.orientation * (s_ext - loc.s)
@@ -416,8 +423,12 @@ def one_sided_limits(
     sides = []
     for n, side in enumerate((-1, 1)):
         vals, errs, fits = {}, {}, {}
+        h_field = field("H")
+        if materials is not None and m.u is not None:
+            h_field = np.where(inside, moment_field(raw_field("H"), raw_field("kappa_tau"),
+                                                    raw_field("u"), materials, n), np.nan)
         for q in QUANTITIES:
-            y = _oriented(q, field(q), loc.orientation)
+            y = h_field if q == "H" else _oriented(q, field(q), loc.orientation)
             f = fit_one_sided(x, y, side, band, spans, degrees)
             vals[q], errs[q], fits[q] = f.value, f.error, f
         vals["twist"], errs["twist"] = 0.0, 0.0
@@ -428,11 +439,31 @@ def one_sided_limits(
             errs["dH"] = abs(vals["dH"]) * (f.error / max(abs(f.value), 1e-300)
                                              + errs["r"] / vals["r"])  # fmt: skip
         else:
-            f = fit_one_sided(x, field("H"), side, band, spans, degrees, target="slope")
+            f = fit_one_sided(x, h_field, side, band, spans, degrees, target="slope")
             fits["dH"] = f
             vals["dH"], errs["dH"] = f.slope, f.slope_error
         sides.append(Side(vals, errs, fits))
     return sides[0], sides[1]
+
+
+def moment_field(H, kappa_tau, u, materials, side: int) -> np.ndarray:
+    """H seen by side ``side`` (0 = A, 1 = B) with the diffuse interpolation removed:
+
+    H_n(x) = C_n + [k(u) (H - C(u)) + (kG(u) - kG_n) kappa_tau] / k_n,
+
+    k(u), C(u), kG(u) the phase field's interpolation (model/composition.py). It is
+    (M(x) - kG_n kappa_tau) / k_n + C_n with M = k(u) (H - C(u)) + kG(u) kappa_tau the
+    moment of eq. 53, continuous across a sharp boundary and smooth across a diffuse
+    one; where u = +-1 (pure phase n) it is H itself, so a sharp meridian and the far
+    field are unchanged, and its slope is the normal force F_n / k_n of eq. 53."""
+    from ..model.composition import interpolate
+
+    (ka, ca, ga), (kb, cb, gb) = materials
+    k = interpolate((ka, kb), u)[0]
+    c = interpolate((ca, cb), u)[0]
+    g = interpolate((ga, gb), u)[0]
+    kn, cn, gn = materials[side]
+    return cn + (k * (H - c) + (g - gn) * kappa_tau) / kn
 
 
 def sharp_limits(

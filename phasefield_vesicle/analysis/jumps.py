@@ -548,7 +548,9 @@ def check_meridian(
             if exact and kind == "boundary":
                 a, b = sharp_limits(m, loc, ks)
             else:
-                a, b = one_sided_limits(m, loc, band, k=ks if m.L is not None else None)
+                mats = None if m.u is None else tuple((q.k, q.C, q.kG) for q in (mat_a, mat_b))
+                a, b = one_sided_limits(m, loc, band, k=ks if m.L is not None else None,
+                                        materials=mats)  # fmt: skip
         except ValueError as err:  # a phase too small to fit beyond the band
             why = _unresolved(m, loc, None, None, resolution) if resolution else []
             reports.append(BoundaryReport(kind, {"s": float(loc.s), "band": float(band)}, [],

@@ -321,3 +321,50 @@ def test_one_phase_field_is_checked_at_cuts():
     assert report.passed and [b.kind for b in report.boundaries] == ["cut"] * 3
     assert report.settings["band"] == 0.0
     assert max(abs(c.residual) for b in report.boundaries for c in b.conditions) < 1e-2
+
+
+def test_moment_field_fits_remove_the_diffuse_interpolation_tail():
+    """A meridian with the phase field's inner layer in H: a sharp solution (k, C, kG
+    all jump, [C] = 2) whose H near the boundary is C(u) + (M - kG(u) kappa_tau) / k(u),
+    u = tanh of the arclength distance / (sqrt2 xi) and M the sharp moment (continuous,
+    eq. 53): what the phase field's H does when M is smooth across the layer. The fits
+    of the moment field (``materials``) recover the exact one-sided limits of the
+    sharp solution (the independent truth) within 3 estimated errors; fitting H itself
+    sees the tail [C] (1 - h(u)) of the interpolation beyond the band, which biases
+    dH/dnu and inflates its error estimate."""
+    from phasefield_vesicle.model.composition import interpolate
+
+    k, c, g = (1.5, 1.0), (2.0, 0.0), (-0.5, 0.0)
+    sol = solve_two_phase(0.95, 0.2, 1.5, bending_modulus=k, spontaneous_curvature=c,
+                          gaussian_modulus=g)  # fmt: skip
+    mats = _materials(k, c, g)
+    exact_m = bd.sharp_meridian(sol.s, sol.r, sol.z, sol.psi, sol.H, sol.L, sol.lam,
+                                sol.phase)  # fmt: skip
+    loc = bd.locate_boundaries(exact_m)[0]
+    ea, eb = bd.sharp_limits(exact_m, loc, k)
+    keep = np.abs(sol.s - loc.s) > 1e-12  # no node on the boundary: u changes sign
+    s, kt = sol.s[keep], exact_m.kappa_tau[keep]
+    kt = np.where(np.isfinite(kt), kt, sol.H[keep])  # = H at the poles
+    ph = np.asarray(sol.phase)[keep]
+    kk, cc, gg = (np.where(ph == 0, q[0], q[1]) for q in (k, c, g))
+    moment = kk * (sol.H[keep] - cc) + gg * kt
+    xi = 0.04
+    u = np.tanh(-(s - loc.s) / (math.sqrt(2) * xi))
+    ku, cu, gu = (interpolate(q, u)[0] for q in (k, c, g))
+    h_diffuse = cu + (moment - gu * kt) / ku
+    m = bd.MeridianData(s, sol.r[keep], sol.z[keep], sol.psi[keep], h_diffuse,
+                        2 * h_diffuse - kt, kt, (2 * h_diffuse - kt) * kt, u=u)
+    (loc_u,) = bd.locate_boundaries(m)
+    assert loc_u.s == pytest.approx(loc.s, abs=1e-6)  # linear interpolation of u
+    band = 3 * xi
+    fixed = bd.one_sided_limits(m, loc_u, band, materials=mats)
+    plain = bd.one_sided_limits(m, loc_u, band)
+    for exact, fit in zip((ea, eb), fixed, strict=True):
+        for q in ("H", "dH"):
+            assert abs(fit[q] - exact[q]) <= 3 * fit.error(q) + 1e-9, (q, fit[q], exact[q])
+    # the tail biases the plain fits: side B's dH/dnu misses by 0.39 (8 % of it) and
+    # its error estimate grows to 0.21, against 3e-3 and 8e-3 from the moment field
+    miss_plain = abs(plain[1]["dH"] - eb["dH"])
+    miss_fixed = abs(fixed[1]["dH"] - eb["dH"])
+    assert miss_plain > 0.1 and miss_fixed < 0.01
+    assert plain[1].error("dH") > 10 * fixed[1].error("dH")
