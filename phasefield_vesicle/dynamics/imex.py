@@ -19,7 +19,8 @@ holds the constraints to round-off. For RK111 this is
           + \lambda \frac{\delta A}{\delta X} - p \frac{\delta V}{\delta X}\Big](X_0),
 
 a preconditioned gradient step that becomes a Newton step in the bulk as dt grows.
-A step is accepted only if the energy did not increase, the constraints hold, and the
+A step is accepted only if the energy did not increase (beyond the change -mu . dC the
+constraints' correction forces on it: :func:`lagrangian_rise`), the constraints hold, and the
 state is finite and bounded; otherwise the caller shrinks dt (adaptive.py).
 """
 
@@ -183,14 +184,29 @@ class IMEXStepper:
             return StepResult(False, x0, None, mu, "the energy became NaN or inf", its)
         if kernels.max_abs(x[0].reshape(-1)) > 2.0:
             return StepResult(False, x0, None, mu, "phi left [-2, 2] (blow-up)", its)
-        if ev.energy > ev0.energy + self.energy_slack * max(abs(ev0.energy), 1.0):
+        rise = lagrangian_rise(ev0, ev, mu)
+        if rise > self.energy_slack * max(abs(ev0.energy), 1.0):
             return StepResult(
-                False, x0, None, mu, f"energy rose by {ev.energy - ev0.energy:.3e}", its
-            )
+                False, x0, None, mu, f"energy rose by {ev.energy - ev0.energy:.3e} "
+                f"({rise:.3e} beyond the constraints' change)", its,
+            )  # fmt: skip
         if self.stage_multipliers is not None:
             self.multiplier_rates = (mus - self.stage_multipliers) / dt
         self.stage_multipliers = mus
         return StepResult(True, x, ev, mu, "", its, its <= self.easy_iterations * tab.stages)
+
+
+def lagrangian_rise(ev0: Evaluation, ev: Evaluation, mu: np.ndarray) -> float:
+    """The rise of L = E + sum_c mu_c C_c over a step: the energy change less the part
+    -mu . dC that the projection's correction of the constraints (each within the
+    constraint tolerance of its target, so dC is at most twice that) forces on it. On
+    the constraint manifold dE = -mu . dC to first order, so near an equilibrium, where
+    the flow's own decrease dt |G_proj|^2 falls to round-off, a step that merely moves
+    the constraints by 1e-10 of their scale changes E by |mu| 1e-10 scale, far above the
+    1e-12 |E| slack: comparing E alone rejected such steps forever (jump study S4 at
+    eps 0.045: 13 rejections of a 2.2e-8 rise at a relative rate of 2.6e-8)."""
+    dc = np.asarray(ev.constraints, float) - np.asarray(ev0.constraints, float)
+    return float(ev.energy - ev0.energy + np.dot(np.asarray(mu, float), dc))
 
 
 def combine(coefficients: np.ndarray, arrays) -> np.ndarray:

@@ -118,3 +118,35 @@ def test_extrapolated_multipliers_save_iterations_and_restart_exactly(scene_fact
     x_plain, _, its_plain = march(plain, x_half, ev_half, 6, rates=False)
     assert its_extrapolated < its_plain
     assert np.abs(x_plain - x_full).max() < 1e-10
+
+
+def test_a_constraint_correction_near_equilibrium_is_not_an_energy_rise(prolate, tmp_path):
+    """At equilibrium a step that corrects a constraint error within the tolerance moves
+    E by -mu . dC (dE = -mu . dC on the manifold) while the flow's own decrease is at
+    round-off: the step is accepted (E + mu . C does not rise), although E alone rises
+    by far more than the 1e-12 |E| slack (the jump study's S4 stopped after 13 such
+    rejections). A genuine rise stays rejected (test_failures.py)."""
+    from phasefield_vesicle.dynamics.imex import lagrangian_rise
+    from phasefield_vesicle.io.results import load_result
+
+    run(prolate, tmp_path)
+    setup = build(prolate)
+    model = setup.model
+    x0 = np.asarray(load_result(tmp_path).final_state, float)
+    ev0 = model.evaluate(x0)
+    stepper = IMEXStepper(model, TABLEAUX["RK111"], "jacobian")
+    mu = stepper.step(x0, ev0, 1e-6).multipliers
+    # move the area off its target by 5e-10 of its scale, to the side from which the
+    # correction raises E (-mu_area dA > 0)
+    g = ev0.constraint_gradients[0]
+    w = model.grid.cell_volumes
+    size = float(np.sum(w * np.sum(g * g, axis=0)))
+    shift = np.sign(mu[0]) * 5e-10 * model.scales[0]
+    x1 = x0 + (shift / size) * g
+    ev1 = model.evaluate(x1)
+    assert abs(ev1.constraints[0] - model.targets[0]) <= 1e-9 * model.scales[0]
+    res = stepper.step(x1, ev1, 1e-6)
+    assert res.ok, res.reason
+    rise = res.evaluation.energy - ev1.energy
+    assert rise > 1e-12 * abs(ev1.energy)  # E alone rose: the old test rejected it
+    assert lagrangian_rise(ev1, res.evaluation, res.multipliers) <= 1e-12 * abs(ev1.energy)
