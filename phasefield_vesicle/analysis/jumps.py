@@ -20,13 +20,18 @@ WE (A), (B)  (54)    [W + lambda] - W_H^(A|B) [H] - W_K^(A|B) [K] - sigma kappa_
 ===========  ======  =============================================================
 
 with W = k (H - C)^2 + kG K, W_H = 2 k (H - C), W_K = kG, kappa_g = -tau'.nu the
-geodesic curvature of the boundary, measured on the boundary itself (cos(psi)/r at s_b
-on a meridian, psi in the A -> B direction; the level-set formula of
-``boundary.geodesic_curvature`` in 3D). The one-sided inputs are r, z, psi (3D: the
-section's in-plane position and angle), H, dH/dnu, kappa_tau and t; kappa_nu = 2H -
-kappa_tau and K = kappa_nu kappa_tau - t^2 are formed from them. Each residual is
-divided by a scale, the largest magnitude among the terms it balances and 1 (units R0,
-k), so that it is dimensionless and relative.
+geodesic curvature of the boundary: on a meridian cos(psi)/r from the one-sided limits
+(psi and r the means of the two sides' values, psi in the A -> B direction), like every
+other input, not the meridian's own psi at s_b: inside a diffuse boundary kappa_nu turns
+from kappa_nu^A to kappa_nu^B over ~ xi, so psi there is off the outer limits by O(xi
+[kappa_nu]), and sigma cos(psi) / r by sigma xi [kappa_nu] / r, which was most of the
+conormal and W-E residuals of the coat and Gaussian-modulus scenes (docs/theory.md,
+"Certifying an equilibrium"). In 3D the level-set formula of
+``boundary.geodesic_curvature`` at the boundary curve (still inside the layer). The
+one-sided inputs are r, z, psi (3D: the section's in-plane position and angle), H,
+dH/dnu, kappa_tau and t; kappa_nu = 2H - kappa_tau and K = kappa_nu kappa_tau - t^2 are
+formed from them. Each residual is divided by a scale, the largest magnitude among the
+terms it balances and 1 (units R0, k), so that it is dimensionless and relative.
 
 Tolerance: ``floor + coefficient * w + fit_factor * error`` where ``error`` is the fit
 error of the one-sided values propagated linearly (sum of |d residual| over every input
@@ -556,7 +561,9 @@ def check_meridian(
             reports.append(BoundaryReport(kind, {"s": float(loc.s), "band": float(band)}, [],
                                           unresolvable=why or [str(err)]))  # fmt: skip
             continue
-        extra = {} if exact and kind == "boundary" else {"kappa_g": _circle_kg(m, loc)}
+        # kappa_g = cos(psi) / r from the sides' limits (_raw), never from the meridian
+        # inside the layer: there psi carries the inner layer's O(xi [kappa_nu]) turn
+        extra = {}
         conds = evaluate_conditions(a, b, mat_a, mat_b, sigma, tolerance, extra)
         report = BoundaryReport(kind, _location(m, loc, band), conds, conds[0].inputs)
         if resolution is not None and kind == "boundary":
@@ -564,17 +571,6 @@ def check_meridian(
                 report.mark_unresolvable(reason)
         reports.append(report)
     return reports
-
-
-def _circle_kg(m, loc) -> float:
-    """Geodesic curvature cos(psi)/r of the boundary circle, psi in the A -> B direction,
-    from the meridian at s_b (linear interpolation): the curve itself is measured, as in
-    3D, rather than extrapolated from the sides."""
-    i = max(0, min(loc.index, len(m.s) - 2))
-    w = 0.0 if m.s[i + 1] == m.s[i] else (loc.s - m.s[i]) / (m.s[i + 1] - m.s[i])
-    psi = m.psi[i] + w * (m.psi[i + 1] - m.psi[i]) + (np.pi if loc.orientation < 0 else 0.0)
-    r = m.r[i] + w * (m.r[i + 1] - m.r[i])
-    return float(np.cos(psi) / r)
 
 
 def _location(m, loc, band: float) -> dict[str, Any]:

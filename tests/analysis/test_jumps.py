@@ -368,3 +368,27 @@ def test_moment_field_fits_remove_the_diffuse_interpolation_tail():
     miss_fixed = abs(fixed[1]["dH"] - eb["dH"])
     assert miss_plain > 0.1 and miss_fixed < 0.01
     assert plain[1].error("dH") > 10 * fixed[1].error("dH")
+
+
+def test_the_boundary_circle_is_read_from_the_outer_limits(sharp_solutions):
+    """kappa_g = cos(psi) / r comes from the sides' limits: a turn of psi inside the
+    excluded band (what a diffuse boundary's inner layer does: kappa_nu changes there
+    over ~ xi, O(xi [kappa_nu]) = 0.05 rad here) leaves every residual of a sharp
+    solution (the truth) unchanged and small. Read on the meridian at s_b, it moved
+    sigma kappa_g by sigma 0.05 |sin psi| / r = 0.11 and failed the conormal row."""
+    name = "sigma>0, k C kG differ"
+    *_, sig, k, c, g = SHARP_CASES[name]
+    arrays = dict(sharp_solutions[name].arrays())
+    s = np.asarray(arrays["s"])
+    s_b = s[np.nonzero(np.diff(arrays["phase"]))[0][0]]
+    xi = 0.04
+    bump = 0.05 * np.clip(1 - ((s - s_b) / (2 * xi)) ** 2, 0, None) ** 2
+    turned = dict(arrays, psi=np.asarray(arrays["psi"]) + bump)
+    kw = dict(band=3 * xi, exact=False)
+    plain = jumps.check_sharp(arrays, _materials(k, c, g), sig, **kw)
+    inner = jumps.check_sharp(turned, _materials(k, c, g), sig, **kw)
+    assert inner.passed
+    for a, b in zip(plain.boundaries[0].conditions, inner.boundaries[0].conditions,
+                    strict=True):  # fmt: skip
+        assert b.residual == pytest.approx(a.residual, abs=1e-12)
+        assert abs(b.residual) < 3 * b.error + 1e-3, b
