@@ -36,6 +36,13 @@ from .errors import ResultError
 
 #: interface widths of the levels, relative to the stored state's
 FACTORS = (1.0, 1.0 / math.sqrt(2.0), 0.5)
+def level_factors(count: int) -> tuple[float, ...]:
+    """The first ``count`` width factors 1, 1/sqrt2, 1/2, 1/(2 sqrt2), ... (FACTORS for
+    3; computed the same way, so that a stored level is recognised and reused)."""
+    return tuple(0.5 ** (i // 2) * (1.0 / math.sqrt(2.0) if i % 2 else 1.0)
+                 for i in range(count))  # fmt: skip
+
+
 #: the least measured order at which a residual counts as falling with w
 MIN_ORDER = 0.8
 #: a residual below this fraction of its tolerance (or below its fit error) at every

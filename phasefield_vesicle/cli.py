@@ -188,12 +188,15 @@ def cmd_check(args) -> int:
     from .io.atomic import _jsonable
 
     if args.refine:
-        from .certify import certify
+        from .certify import certify, level_factors
 
         if args.time is not None or args.snapshot is not None:
             raise UsageError("--refine certifies the final state; it takes no --time or "
                              "--snapshot")
-        cert = certify(args.dir, band=args.band, progress=not args.json)
+        if args.levels < 2:
+            raise UsageError(f"--levels {args.levels}: refinement needs at least 2 levels")
+        cert = certify(args.dir, factors=level_factors(args.levels), band=args.band,
+                       progress=not args.json)
         print(json.dumps(_jsonable(cert.to_dict()), indent=2) if args.json else cert.table())
         return cert.exit_code
 
@@ -360,6 +363,10 @@ def parser() -> argparse.ArgumentParser:
                     "/ 2 (same eps / h, warm start; kept in DIR/refine/), check each level "
                     "and measure each residual's order (docs/theory.md); exit 0 certified, "
                     "1 FAIL, 4 unresolvable")
+    ck.add_argument("--levels", type=int, default=3, metavar="N",
+                    help="with --refine: N levels, (eps, xi) x 2^(-i/2) for i = 0 .. N - 1 "
+                    "(default 3; a neck or curvature radius below 4 eps at eps / 2 needs "
+                    "more)")
     ck.add_argument("--json", action="store_true", help="the same as JSON")
     ck.set_defaults(func=cmd_check)
 

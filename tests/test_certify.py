@@ -60,3 +60,15 @@ def test_an_unconverged_state_is_not_certified(tmp_path):
     assert cert.verdict == "FAIL" and cert.exit_code == 1
     assert len(cert.levels) == 1  # nothing refined
     assert "not an equilibrium" in cert.table()
+
+
+def test_levels_extend_the_factors_and_reuse_the_stored_ones(relaxed, capsys):
+    """--levels N: factors 1, 1/sqrt2, 1/2, 1/(2 sqrt2), ...; the first three are FACTORS
+    bit for bit, so that the levels of an earlier call are recognised (reused, not rerun);
+    fewer than two levels is a usage error."""
+    from phasefield_vesicle.certify import level_factors
+
+    assert level_factors(3) == FACTORS
+    assert level_factors(5)[3:] == pytest.approx((0.5 / np.sqrt(2), 0.25))
+    assert main(["check", str(relaxed), "--refine", "--levels", "1"]) == 2
+    assert "at least 2 levels" in capsys.readouterr().err
