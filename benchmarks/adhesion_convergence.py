@@ -35,18 +35,27 @@ RESULTS = Path(__file__).parent / "results"
 
 def sharp_point(sigmabar: float, contact_area: float | None = None):
     """The sharp solution of zero pole force (or of the given contact area)."""
-    areas = np.linspace(0.1, 0.42, 17)
-    path = []
-    try:
-        path = adhesion_path(areas, sigmabar)
-    except Exception:  # the continuation stops at strong compressive loads
-        pass
+    path, i = [], None
+    # the zero-force point lies at a contact area of 0.3-0.42 for w = 3-5, 0.48 for 7,
+    # 0.56 for 10; a path too far into compression fails (mesh nodes), so widen in turn
+    for high in (0.42, 0.5, 0.55, 0.6):
+        try:
+            path = adhesion_path(np.linspace(0.1, high, 17), sigmabar)
+        except Exception:  # the continuation stops at strong compressive loads
+            continue
+        if contact_area is not None:
+            break
+        force = np.array([s.params["pole_force"] for s in path])
+        crossings = np.nonzero(np.diff(np.sign(force)))[0]
+        if len(crossings):
+            i = int(crossings[0])
+            break
     if contact_area is not None:
         seed = min(path, key=lambda s: abs(s.params["contact_area"] - contact_area)).raw
         res = solve_chain_adhesion(contact_area, sigmabar, *seed.guess())
         return adhesion_solution(res, contact_area, sigmabar)
-    force = np.array([s.params["pole_force"] for s in path])
-    i = int(np.nonzero(np.diff(np.sign(force)))[0][0])
+    if i is None:
+        raise RuntimeError(f"no zero pole force on the sharp path at sigmabar {sigmabar}")
     seed = path[i].raw
 
     def f(a):
