@@ -115,16 +115,14 @@ def make_summary(setup: Setup, last: Step, reason: str, wall: float, drift: floa
     scene, row = setup.scene, last.row
     sharp = sharp_summary(setup, last.state)
     diffuse = {k[7:]: v for k, v in row.items() if k.startswith("energy_")}
-    surface = {"energy": sharp.pop("energy"), "energy_parts": sharp.pop("energy_parts")}
+    best = {"energy_estimate": "phi = 0 surface", "energy": sharp.pop("energy"),
+            "energy_parts": sharp.pop("energy_parts")}
     if "energy_adhesion" in row:  # the diffuse adhesion term: -w x contact area in the limit
-        surface["energy_parts"]["adhesion"] = row["energy_adhesion"]
-        surface["energy"] += row["energy_adhesion"]
+        best["energy_parts"]["adhesion"] = row["energy_adhesion"]
     if "energy_adhesion" in row and adheres(scene):
         best = {"energy_estimate": "diffuse functional", "energy": row["energy"],
-                "energy_parts": diffuse, "energy_surface": surface["energy"],
-                "energy_parts_surface": surface["energy_parts"]}
-    else:
-        best = {"energy_estimate": "phi = 0 surface", **surface}
+                "energy_parts": diffuse, "energy_surface": best["energy"] + row["energy_adhesion"],
+                "energy_parts_surface": best["energy_parts"]}
     summary = {
         "scene": scene.name,
         "model": scene.scene.model,

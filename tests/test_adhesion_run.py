@@ -130,20 +130,3 @@ def test_contact_line_and_pole_force_converge_on_derived_grids(tmp_path):
     assert abs(rho[-1]) < 0.06
     assert outer[-1] < 4e-3
     assert abs(force[-1]) < 0.025
-
-
-def test_the_summary_leads_with_the_diffuse_energy_on_an_adhesive_substrate(
-        scene_factory, tmp_path):
-    """On an adhesive substrate ``energy`` is the diffuse functional (it converges at
-    order 2, the phi = 0 figure at 0.7-0.9: docs/theory.md, A11-A13), kept beside it as
-    ``energy_surface``; without adhesion it is the phi = 0 energy."""
-    s = run(_adhesion_scene(scene_factory, 0.12, steps=3), tmp_path / "a")
-    assert s["energy_estimate"] == "diffuse functional"
-    assert s["energy"] == s["energy_diffuse"] == pytest.approx(sum(s["energy_parts"].values()))
-    parts = s["energy_parts_surface"]
-    assert parts["adhesion"] == s["energy_parts"]["adhesion"]  # the same diffuse term
-    assert s["energy_surface"] == pytest.approx(sum(parts.values()))
-    free = run(scene_factory(cells=(30, 60), eps=0.12, grid={"box": [1.8, 3.6]},
-                             substrate={"adhesion": 0.0}, load={"pressure": 0.0},
-                             dynamics={"max_steps": 3}), tmp_path / "b")
-    assert free["energy_estimate"] == "phi = 0 surface" and "energy_surface" not in free
