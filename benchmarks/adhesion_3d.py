@@ -112,10 +112,7 @@ def main() -> None:
                                        "converged", "rate", "contact_area")}
         out[name]["wall_s"] = round(t, 1)
     out["box"]["energy_diffuse_first_step"] = float(first)
-    def surface(s: dict) -> float:  # the phi = 0 figure (the summary's energy before 0.2)
-        return s.get("energy_surface", s["energy"])
-
-    out["relative_difference_energy"] = surface(box) / surface(cyl) - 1.0
+    out["relative_difference_energy"] = box["energy"] / cyl["energy"] - 1.0
     out["relative_difference_energy_diffuse"] = (box["energy_diffuse"]
                                                  / cyl["energy_diffuse"] - 1.0)
     text = json.dumps(out, indent=2, default=float)

@@ -262,7 +262,7 @@ def main() -> None:
                 s = load_result(out).summary
             else:
                 s = phase_field(w, eps, held, tuple(args.box), out, args.width_in_cells)
-            e = s.get("energy_parts_surface", s["energy_parts"])  # the phi = 0 figure
+            e = s["energy_parts"]
             row = {
                 "w": w, "contact_area_sharp": ref.params["contact_area"], "eps": eps,
                 "cells": "" if out is None else "x".join(

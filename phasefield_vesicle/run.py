@@ -106,31 +106,23 @@ class Recorder:
 
 def make_summary(setup: Setup, last: Step, reason: str, wall: float, drift: float,
                  extra: dict) -> dict:
-    """The run's figures (docs/summary.md lists every key). ``energy`` is the best
-    estimate of the sharp-limit energy, named by ``energy_estimate``: the energy of the
-    phi = 0 surface, except on a substrate, where the diffuse functional converges
-    faster (order 2 against 0.7-0.9, docs/theory.md "Adhesion", A11-A13) and the phi = 0
-    figure is ``energy_surface``; ``energy_diffuse`` is the functional the flow
-    decreases."""
+    """The run's figures (docs/summary.md lists every key). ``energy`` is the energy of the
+    phi = 0 surface, the estimate of the sharp-limit energy; ``energy_diffuse`` is the
+    functional the flow decreases."""
     scene, row = setup.scene, last.row
     sharp = sharp_summary(setup, last.state)
-    diffuse = {k[7:]: v for k, v in row.items() if k.startswith("energy_")}
-    best = {"energy_estimate": "phi = 0 surface", "energy": sharp.pop("energy"),
-            "energy_parts": sharp.pop("energy_parts")}
     if "energy_adhesion" in row:  # the diffuse adhesion term: -w x contact area in the limit
-        best["energy_parts"]["adhesion"] = row["energy_adhesion"]
-    if "energy_adhesion" in row and adheres(scene):
-        best = {"energy_estimate": "diffuse functional", "energy": row["energy"],
-                "energy_parts": diffuse, "energy_surface": best["energy"] + row["energy_adhesion"],
-                "energy_parts_surface": best["energy_parts"]}
+        sharp["energy_parts"]["adhesion"] = row["energy_adhesion"]
+        sharp["energy"] += row["energy_adhesion"]
     summary = {
         "scene": scene.name,
         "model": scene.scene.model,
         "geometry": scene.scene.geometry,
         "stepper": scene.dynamics.stepper,
-        **best,
+        "energy": sharp.pop("energy"),
+        "energy_parts": sharp.pop("energy_parts"),
         "energy_diffuse": row["energy"],
-        "energy_parts_diffuse": diffuse,
+        "energy_parts_diffuse": {k[7:]: v for k, v in row.items() if k.startswith("energy_")},
         "reduced_volume_target": setup.reduced_volume,
         "area_diffuse": row["area"],
         "volume_diffuse": row["volume"],
@@ -150,13 +142,6 @@ def make_summary(setup: Setup, last: Step, reason: str, wall: float, drift: floa
     summary.update(sharp)
     summary.update(substrate_summary(setup, last))
     return summary
-
-
-def adheres(scene: Scene) -> bool:
-    """Whether the scene's substrate has any adhesion (w, w_A / w_B or a profile)."""
-    sub = scene.substrate
-    return sub is not None and (sub.adhesion != 0 or any(sub.adhesion_phases or ())
-                                or sub.adhesion_profile is not None)
 
 
 def substrate_summary(setup: Setup, last: Step) -> dict:

@@ -182,8 +182,7 @@ def plot_result(directory: str | Path, out: str | Path | None = None) -> Path:
     out = Path(out) if out else directory / "shape.png"
     state = result.state()
     summ = result.summary
-    which = "E_diffuse" if summ.get("energy_estimate") == "diffuse functional" else "E(phi = 0)"
-    title = (f"{plain(str(summ.get('scene', '')))}  {which} = "
+    title = (f"{plain(str(summ.get('scene', '')))}  E(phi = 0) = "
              f"{_figure(summ.get('energy'))}, v = {_figure(summ.get('reduced_volume'))}")
     fig = plt.figure(figsize=(10, 5))
     if result.attrs.get("geometry") == "3d":
