@@ -262,7 +262,7 @@ def main() -> None:
                 s = load_result(out).summary
             else:
                 s = phase_field(w, eps, held, tuple(args.box), out, args.width_in_cells)
-            e = s["energy_parts"]
+            e = s.get("energy_parts_surface", s["energy_parts"])  # phi = 0 (an interim 0.1 summary)
             row = {
                 "w": w, "contact_area_sharp": ref.params["contact_area"], "eps": eps,
                 "cells": "" if out is None else "x".join(

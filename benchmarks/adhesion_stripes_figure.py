@@ -94,8 +94,8 @@ def main() -> None:
         a.axhline(0.0, color="k", lw=1)
         a.set(title=f"phi = 0 in the plane {name}", xlabel=axis,
               ylabel="height above the plane", aspect="equal")
-    fig.suptitle(f"adhesion_stripes_3d: E_diffuse = {s['energy_diffuse']:.4f} k (the best "
-                 f"estimate on a substrate), rate {s['rate']:.1e} after "
+    fig.suptitle(f"adhesion_stripes_3d: E(phi = 0) = {s['energy']:.4f} k (E_diffuse "
+                 f"{s['energy_diffuse']:.4f}), rate {s['rate']:.1e} after "
                  f"{s['steps']} steps ({s['stop_reason']})")
     fig.tight_layout()
     args.out.parent.mkdir(parents=True, exist_ok=True)
