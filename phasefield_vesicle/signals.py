@@ -77,19 +77,18 @@ def deferred() -> Iterator[None]:
     :func:`stop_requests`). A signal raised inside a write would abandon it half-way, or
     land in a cleanup callback of h5py's, where Python prints "Exception ignored" and
     swallows it."""
-    if (threading.current_thread() is not threading.main_thread()
-            or signal.getsignal(signal.SIGINT) is _note):
+    if signal.getsignal(signal.SIGINT) is _note:
         yield  # a run's time loop only notes them anyway
         return
     held: list[int] = []
-    old = {s: signal.getsignal(s) for s in SIGNALS}
-    for s in SIGNALS:
-        signal.signal(s, lambda signum, frame: held.append(signum))
+
+    def hold(signum: int, frame) -> None:
+        held.append(signum)
+
     try:
-        yield
+        with _handlers(hold, hold):
+            yield
     finally:
-        for s, h in old.items():
-            signal.signal(s, h if h is not None else signal.SIG_DFL)
         if held:
             signal.raise_signal(held[0])
 
