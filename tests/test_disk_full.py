@@ -10,29 +10,10 @@ import os
 import subprocess
 
 import pytest
+from conftest import tiny_toml
 
 from phasefield_vesicle import cli
 from phasefield_vesicle.io.results import check_resumable, load_result
-
-SCENE = """
-[scene]
-name = "disk-full"
-[membrane]
-initial = "prolate"
-reduced_volume = 0.9
-[grid]
-cells = [25, 64]
-box = [1.5, 3.84]
-interface_width = 0.12
-[dynamics]
-dt_max = 0.01
-tolerance = 1e-14
-max_steps = 200
-[output]
-every = 1
-checkpoint_seconds = 0.0
-progress = false
-"""
 
 
 @pytest.fixture
@@ -53,7 +34,7 @@ def small_disk(tmp_path):
 
 def test_a_full_disk_stops_the_run_and_keeps_the_last_complete_result(small_disk, tmp_path):
     config = tmp_path / "scene.toml"
-    config.write_text(SCENE)
+    config.write_text(tiny_toml("disk-full", 200, checkpoint_seconds=0.0))
     out = small_disk / "run"
     err = io.StringIO()
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):

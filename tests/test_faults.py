@@ -19,6 +19,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
+from conftest import tiny_toml
 
 from phasefield_vesicle import cli
 from phasefield_vesicle.config import load_scene
@@ -29,25 +30,6 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: Tiny one-phase scene, dynamics resolved by a small dt_max so that it takes many cheap
 #: steps; a fixed number of steps, a checkpoint written at every step.
-TINY = """
-[scene]
-name = "faults"
-[membrane]
-initial = "prolate"
-reduced_volume = 0.9
-[grid]
-cells = [25, 64]
-box = [1.5, 3.84]
-interface_width = 0.12
-[dynamics]
-dt_max = 0.01
-tolerance = 1e-14
-max_steps = {steps}
-[output]
-every = 1
-checkpoint_seconds = 0.0
-progress = false
-"""
 
 
 def _env():
@@ -82,7 +64,7 @@ def finished(tmp_path_factory):
     """A small finished run (config, directory) to corrupt in copies."""
     base = tmp_path_factory.mktemp("finished")
     config = base / "tiny.toml"
-    config.write_text(TINY.format(steps=6))
+    config.write_text(tiny_toml("faults", 6, checkpoint_seconds=0.0))
     run(load_scene(config), base / "run")
     return config, base / "run"
 
@@ -118,7 +100,7 @@ def _wait_for_new_write(path: Path, after: int, proc, timeout: float = 120.0) ->
 def test_sigkill_at_random_moments_then_resume_ends_in_the_uninterrupted_state(tmp_path):
     steps = 80
     config = tmp_path / "tiny.toml"
-    config.write_text(TINY.format(steps=steps))
+    config.write_text(tiny_toml("faults", steps, checkpoint_seconds=0.0))
     full = run(load_scene(config), tmp_path / "full")
     assert full["steps"] == steps and full["stop_reason"] == "max_steps"
 
@@ -201,7 +183,7 @@ def test_sigkill_inside_a_snapshot_append_then_resume(tmp_path, where):
     uninterrupted state."""
     steps = 8
     config = tmp_path / "tiny.toml"
-    config.write_text(TINY.format(steps=steps))
+    config.write_text(tiny_toml("faults", steps, checkpoint_seconds=0.0))
     full = run(load_scene(config), tmp_path / "full")
     out = tmp_path / "cut"
     # the index is rewritten at every step here (checkpoint_seconds = 0): the sixth is step 5

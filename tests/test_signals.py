@@ -21,29 +21,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import tiny_toml
 
 from phasefield_vesicle.io.results import check_resumable, load_result
 
 ROOT = Path(__file__).resolve().parents[1]
-SCENE = """
-[scene]
-name = "signals"
-[membrane]
-initial = "prolate"
-reduced_volume = 0.9
-[grid]
-cells = [25, 64]
-box = [1.5, 3.84]
-interface_width = 0.12
-[dynamics]
-dt_max = 0.01
-tolerance = 1e-14
-max_steps = {steps}
-[output]
-every = 4
-checkpoint_seconds = 0.0
-progress = false
-"""
 STEPS = 16
 
 
@@ -167,7 +149,7 @@ def reference(tmp_path_factory):
 def uninterrupted(base: Path, steps: int) -> tuple[Path, Path, float]:
     """The scene, its uninterrupted run and the lifetime of that run's process."""
     config = base / "scene.toml"
-    config.write_text(SCENE.format(steps=steps))
+    config.write_text(tiny_toml("signals", steps, every=4, checkpoint_seconds=0.0))
     start = time.monotonic()
     proc = subprocess.run([sys.executable, "-m", "phasefield_vesicle", "run", str(config),
                            "--out", str(base / "full"), "--quiet"], capture_output=True,

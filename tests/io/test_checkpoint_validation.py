@@ -12,28 +12,11 @@ import shutil
 import h5py
 import numpy as np
 import pytest
+from conftest import tiny_toml
 
 from phasefield_vesicle import cli
 from phasefield_vesicle.config import scene_from_text
 from phasefield_vesicle.run import run
-
-SCENE = """\
-[scene]
-name = "checkpoint"
-[membrane]
-initial = "prolate"
-reduced_volume = 0.9
-[grid]
-cells = [25, 64]
-box = [1.5, 3.84]
-interface_width = 0.12
-[dynamics]
-dt_max = 0.01
-max_steps = 3
-[output]
-every = 1
-progress = false
-"""
 
 DAMAGE = {
     # case: (checkpoint attribute, value written, words of the message)
@@ -65,7 +48,7 @@ DAMAGE = {
 def interrupted(tmp_path_factory):
     """A 3-step run whose summary is removed: resumable, as if killed at the end."""
     out = tmp_path_factory.mktemp("checkpoint") / "run"
-    run(scene_from_text(SCENE, "<checkpoint>"), out)
+    run(scene_from_text(tiny_toml("checkpoint", 3, tolerance=None), "<checkpoint>"), out)
     (out / "summary.json").unlink()
     return out
 

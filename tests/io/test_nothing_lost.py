@@ -11,30 +11,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import tiny_toml
 
 from phasefield_vesicle import cli
 from phasefield_vesicle.config import load_scene
 from phasefield_vesicle.io.results import load_result
 from phasefield_vesicle.run import run
-
-TINY = """
-[scene]
-name = "lost"
-[membrane]
-initial = "prolate"
-reduced_volume = 0.9
-[grid]
-cells = [25, 64]
-box = [1.5, 3.84]
-interface_width = 0.12
-[dynamics]
-dt_max = 0.01
-tolerance = 1e-14
-max_steps = {steps}
-[output]
-every = 2
-progress = false
-"""
 
 
 def _digest(directory: Path) -> dict[str, str]:
@@ -51,7 +33,7 @@ def _main(capsys, *args) -> tuple[int, list[str]]:
 def config(tmp_path):
     def make(steps: int) -> Path:
         path = tmp_path / f"tiny{steps}.toml"
-        path.write_text(TINY.format(steps=steps))
+        path.write_text(tiny_toml("lost", steps, every=2))
         return path
     return make
 
