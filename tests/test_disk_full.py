@@ -10,7 +10,7 @@ import os
 import subprocess
 
 import pytest
-from conftest import tiny_toml
+from small_scenes import tiny_toml
 
 from phasefield_vesicle import cli
 from phasefield_vesicle.io.results import check_resumable, load_result

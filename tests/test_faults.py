@@ -19,7 +19,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
-from conftest import tiny_toml
+from small_scenes import tiny_toml
 
 from phasefield_vesicle import cli
 from phasefield_vesicle.config import load_scene

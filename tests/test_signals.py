@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import tiny_toml
+from small_scenes import tiny_toml
 
 from phasefield_vesicle.io.results import check_resumable, load_result
 

@@ -12,7 +12,7 @@ import shutil
 import h5py
 import numpy as np
 import pytest
-from conftest import tiny_toml
+from small_scenes import tiny_toml
 
 from phasefield_vesicle import cli
 from phasefield_vesicle.config import scene_from_text

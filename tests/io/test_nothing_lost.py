@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import tiny_toml
+from small_scenes import tiny_toml
 
 from phasefield_vesicle import cli
 from phasefield_vesicle.config import load_scene
