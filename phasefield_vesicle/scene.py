@@ -260,7 +260,8 @@ def _two_phase(scene, grid, phi, arc, meridian, rho, z):
         grid=grid,
         fields=("phi", "u"),
         terms=terms,
-        constraints=[AreaConstraint(eps), VolumeConstraint(), PhaseAreaConstraint(eps),
+        constraints=[AreaConstraint(eps), VolumeConstraint(),
+                     PhaseAreaConstraint(eps, p.fraction),
                      *centre_constraints(grid)],
         stabilization=[bending.stabilization(), stab_u],
     )

@@ -35,6 +35,42 @@ def isoline_length(vertices: np.ndarray, faces: np.ndarray, values: np.ndarray) 
     return total
 
 
+def positive_length_fraction(s: np.ndarray, r: np.ndarray, f: np.ndarray) -> float:
+    """Fraction of the area int 2 pi r ds of a meridian where f > 0, with f and r linear
+    on each segment and the crossings where f changes sign (not at the nodes: counting
+    whole segments misses by up to half a segment per boundary, 1e-3 of the area at
+    the default sampling)."""
+    ds = np.diff(s)
+    whole = 0.5 * (r[1:] + r[:-1]) * ds
+    a, b = f[:-1], f[1:]
+    t = np.where(a != b, a / np.where(a != b, a - b, 1.0), 0.0)  # crossing at s_i + t ds
+    rc = r[:-1] + t * (r[1:] - r[:-1])
+    head = 0.5 * (r[:-1] + rc) * t * ds  # the part from node i to the crossing
+    part = np.where((a > 0) & (b > 0), whole, 0.0)
+    part = np.where((a > 0) & (b <= 0), head, part)
+    part = np.where((a <= 0) & (b > 0), whole - head, part)
+    return float(part.sum() / whole.sum())
+
+
+def positive_area_fraction(vertices: np.ndarray, faces: np.ndarray, values: np.ndarray) -> float:
+    """Fraction of a triangle mesh's area where the linear interpolant of vertex
+    ``values`` is positive: a triangle with one vertex of the other sign splits at the
+    zero line into a corner triangle of area fraction t_b t_c (t the crossings along the
+    corner's two edges) and the rest."""
+    tri = vertices[faces]
+    area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    val = values[faces]
+    pos = val > 0
+    n = pos.sum(axis=1)
+    inside = np.where(n == 3, area, 0.0)
+    for a, b, c in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
+        lone = (pos[:, a] != pos[:, b]) & (pos[:, a] != pos[:, c])
+        va, vb, vc = val[lone, a], val[lone, b], val[lone, c]
+        corner = area[lone] * (va / (va - vb)) * (va / (va - vc))
+        inside[lone] = np.where(pos[lone, a], corner, area[lone] - corner)
+    return float(inside.sum() / area.sum())
+
+
 def gaussian_energy(m: SurfaceMeasures, us: np.ndarray, moduli: tuple[float, float]) -> float:
     """int kG(u) K dA along a measured meridian with samples ``us`` of u, by the
     integration by parts of model/gaussian.py: 4 pi kG_B + (kG_A - kG_B) 2 pi [h(0) + h(L)
@@ -54,9 +90,7 @@ def measure_phases(grid, state: np.ndarray, phases, eps: float) -> tuple[Surface
         m = measure_axisymmetric(grid, state[0], bending_modulus=k, spontaneous_curvature=c)
         us = sample_on_surface(grid, u, np.stack([m.r, m.z], axis=1))
         radii = _crossings(m.s, m.r, us)
-        dA = 2 * np.pi * m.r
-        inside = np.where(us > 0, dA, 0.0)
-        fraction = float(np.trapezoid(inside, m.s) / np.trapezoid(dA, m.s))
+        fraction = positive_length_fraction(m.s, m.r, us)
         length = float(2 * np.pi * radii.sum())
         extra = {"boundary_radius": float(radii[0]) if len(radii) else None,
                  "boundary_radii": radii.tolist()}
@@ -65,7 +99,7 @@ def measure_phases(grid, state: np.ndarray, phases, eps: float) -> tuple[Surface
     else:
         m = measure_3d(grid, state[0], bending_modulus=k, spontaneous_curvature=c)
         uv = sample_on_surface(grid, u, m.vertices)
-        fraction = float(m.vertex_areas[uv > 0].sum() / m.vertex_areas.sum())
+        fraction = positive_area_fraction(m.vertices, m.faces, uv)
         length = isoline_length(m.vertices, m.faces, uv)
         extra = {}
     return m, {"fraction": fraction, "line_length": length,

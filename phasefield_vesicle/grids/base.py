@@ -171,6 +171,18 @@ def _gradient_square(index, coef, a, out):
         out[i] = 0.5 * s
 
 
+def gradient_square_derivative(grid: GridBackend, a: np.ndarray):
+    """Sparse d|grad a|^2/da of ``gradient_square``: c_ij (a_j - a_i) off the diagonal,
+    -sum_j c_ij (a_j - a_i) on it."""
+    index, coef = grid.neighbors()
+    av = a.ravel()
+    k, n = coef.shape
+    flux = coef * (av[index] - av[None, :])
+    off = sparse.csr_matrix((flux.ravel(), (np.tile(np.arange(n), k), index.ravel())),
+                            shape=(n, n))
+    return (off - sparse.diags(flux.sum(axis=0))).tocsr()
+
+
 def weighted_laplace_derivative(grid: GridBackend, a: np.ndarray, dc: np.ndarray):
     """Sparse d(L_c a)/dphi for c = c(phi), given dc = c'(phi) (Hessian cross terms)."""
     index, coef = grid.neighbors()

@@ -25,7 +25,8 @@ from __future__ import annotations
 import numpy as np
 from scipy import sparse
 
-from ..units import AREA_CONSTANT, DELTA_CONSTANT, PHASE_DELTA_A, PHASE_DELTA_B, VOLUME_A, VOLUME_B
+from ..grids.base import gradient_square_derivative, table_matrix, weighted_laplace_derivative
+from ..units import AREA_CONSTANT, PHASE_DELTA_A, PHASE_DELTA_B, VOLUME_A, VOLUME_B
 from . import kernels
 from .base import Workspace
 
@@ -99,46 +100,107 @@ class CentreConstraint:
 
 
 class PhaseAreaConstraint:
-    r"""Area of phase A on the diffuse membrane,
+    r"""Phase A's share of the diffuse membrane,
 
     .. math::
-        A_A = \int \tilde\delta_\epsilon(\phi)\,\psi(u)\,dx,\qquad
-        \tilde\delta_\epsilon = \delta_\epsilon(\phi)(a + b\phi^2),
+        C_A = c_A \int \Big[\frac{\epsilon}{2}|\nabla\phi|^2
+              + \frac{(\phi^2-1)^2}{4\epsilon}\Big]\,g(\phi)\,\big(\psi(u) - f\big)\,dx
+            = A_A - f M = 0,\qquad g = a + b\phi^2,
 
-    with the volume's weight psi (units.py) as the indicator of phase A: psi'(+-1) = 0,
-    so a shift of the bulk composition off +-1 (the multiplier tilts the double well by
-    O(mu xi / sigma)) changes A_A only at second order, and the first moment of
-    psi(tanh t) - Theta(t) vanishes, so the diffuse domain boundary adds O(xi^3) instead
-    of O(xi^2) per unit length and curvature. The membrane weight delta~ has no second
-    moment across the profile (units.PHASE_DELTA_A, _B), so the O(eps^2) int_A K dA of
-    delta_eps, which changes as a domain buds, is gone too. A_A is then the area of
-    u > 0 on phi = 0 to O(eps^3, xi^3) (docs/two-phase.md).
+    with A_A and M the membrane measure rho_g = c_A [eps/2 |grad phi|^2 + W/eps] g(phi)
+    weighted by psi(u) and by 1.
+
+    * The indicator is the volume's weight psi (units.py): psi'(+-1) = 0, so a shift of
+      the bulk composition off +-1 (the multiplier tilts the double well by
+      O(mu xi / sigma)) changes A_A only at second order, and the first moment of
+      psi(tanh t) - Theta(t) vanishes, so the diffuse domain boundary adds O(xi^3)
+      instead of O(xi^2) per unit length and curvature.
+    * On the tanh profile eps/2 |phi'|^2 = W/eps, so rho_g is delta~ = delta_eps
+      (a + b phi^2), of unit mass across the profile and without second moment
+      (units.PHASE_DELTA_A, _B): the O(eps^2) int_A K dA of delta_eps, which changes as a
+      domain buds, is gone.
+    * Written as a Ginzburg-Landau density, rho_g is stationary at tanh under every
+      change of the profile across the membrane (the g' terms of its Euler-Lagrange
+      equation cancel by equipartition), as the diffuse area is; delta~ alone is not:
+      it measures the profile's width at first order, and the equilibrium profile's
+      width is set by the multipliers, the spontaneous curvature and the grid (1-3 % at
+      eps / h = 2.7, differently in the two phases), which put the phi = 0 domain up to
+      2.6 % of its area off (docs/two-phase.md, "Phase area").
+    * The share A_A - f M rather than A_A against a number, because what the
+      discretization leaves of that width error (the discrete profile's equipartition
+      holds to O((h / eps)^2)) is common to both phases and cancels.
 
     Holding it by a multiplier makes the composition flow Allen-Cahn with a global
-    Lagrange multiplier (conserved), the choice allowed by issue 4.
+    Lagrange multiplier (conserved), the choice allowed by issue 4. In the sharp limit
+    F = E + lambda A + mu C_A = E + (lambda + (1 - f) mu) A_A + (lambda - f mu) A_B, so
+    the phases' tensions are those of :func:`phase_tensions`.
+
+    With G = c_A g(phi) (psi(u) - f), Q = |grad phi|^2 and S = eps/2 Q + W/eps, the
+    discrete C_A = <G, S> (the weighted Dirichlet form, grids/base.py) has the gradients
+    -eps L_G phi + eps/2 G_phi Q + (G W)_phi / eps and G_u S.
     """
 
     name = "phase_area"
     fields = (0, 1)
 
-    def __init__(self, eps: float):
-        self.eps = eps
+    def __init__(self, eps: float, fraction: float):
+        self.eps, self.fraction = eps, fraction
+        #: C_A is held at zero; its error is measured against phase A's area
+        self.scale = 4.0 * np.pi * fraction
+
+    def _weight(self, ws: Workspace) -> dict:
+        """G = c_A g(phi) (psi(u) - f) and its derivatives, flat."""
+        phi, u = ws.phi.ravel(), ws.state[1].ravel()
+        p, p1, p2 = volume_weight(u)
+        g, g1 = PHASE_DELTA_A + PHASE_DELTA_B * phi**2, 2 * PHASE_DELTA_B * phi
+        share = AREA_CONSTANT * (p - self.fraction)
+        return {"G": share * g, "phi": share * g1, "phiphi": share * 2 * PHASE_DELTA_B,
+                "u": AREA_CONSTANT * g * p1, "uu": AREA_CONSTANT * g * p2,
+                "uphi": AREA_CONSTANT * g1 * p1}
+
+    def _well(self, ws: Workspace):
+        """Q = |grad phi|^2, S = eps/2 Q + W/eps and W, W', W'' (W = (phi^2 - 1)^2 / 4)."""
+        phi = ws.phi.ravel()
+        q2 = ws.grid.gradient_square(ws.phi).ravel()
+        well = 0.25 * (phi**2 - 1) ** 2
+        return q2, 0.5 * self.eps * q2 + well / self.eps, (well, phi**3 - phi, 3 * phi**2 - 1)
 
     def value(self, ws: Workspace) -> float:
-        return kernels.phase_area_value(ws.phi.ravel(), ws.state[1].ravel(), ws.w, self.eps)
+        _, s, _ = self._well(ws)
+        return float(ws.w @ (self._weight(ws)["G"] * s))
 
     def value_gradient(self, ws: Workspace, grad: np.ndarray) -> float:
-        return kernels.phase_area_value_gradient(
-            ws.phi.ravel(), ws.state[1].ravel(), ws.w, self.eps,
-            grad[0].reshape(-1), grad[1].reshape(-1),
-        )
+        eps, big = self.eps, self._weight(ws)
+        q2, s, (well, well1, _) = self._well(ws)
+        lap = ws.grid.weighted_laplace(big["G"], ws.phi).ravel()
+        grad[0] = (-eps * lap + 0.5 * eps * big["phi"] * q2
+                   + (big["phi"] * well + big["G"] * well1) / eps).reshape(ws.phi.shape)
+        grad[1] = (big["u"] * s).reshape(ws.phi.shape)
+        return float(ws.w @ (big["G"] * s))
 
     def hessian(self, ws: Workspace) -> dict:
-        d, d1, d2 = phase_delta(ws.phi.ravel(), self.eps)
-        p, p1, p2 = volume_weight(ws.state[1].ravel())
-        cross = sparse.diags(d1 * p1)
-        return {(0, 0): sparse.diags(d2 * p), (0, 1): cross, (1, 0): cross,
-                (1, 1): sparse.diags(d * p2)}
+        grid, eps, big = ws.grid, self.eps, self._weight(ws)
+        q2, s, (well, well1, well2) = self._well(ws)
+        dq = gradient_square_derivative(grid, ws.phi)
+        g_w2 = big["phiphi"] * well + 2 * big["phi"] * well1 + big["G"] * well2  # (G W)''
+        phiphi = (-eps * (table_matrix(*grid.neighbors(), weight=big["G"])
+                          + weighted_laplace_derivative(grid, ws.phi, big["phi"]))
+                  + 0.5 * eps * sparse.diags(big["phi"]) @ dq
+                  + sparse.diags(0.5 * eps * big["phiphi"] * q2 + g_w2 / eps))
+        u_phi = (sparse.diags(big["uphi"] * s + big["u"] * well1 / eps)
+                 + 0.5 * eps * sparse.diags(big["u"]) @ dq)
+        phi_u = sparse.diags(1 / ws.w) @ u_phi.T @ sparse.diags(ws.w)  # adjoint in <., .>_w
+        return {(0, 0): phiphi.tocsr(), (0, 1): phi_u.tocsr(), (1, 0): u_phi.tocsr(),
+                (1, 1): sparse.diags(big["uu"] * s)}
+
+
+def phase_tensions(area_multiplier: float, phase_area_multiplier: float,
+                   fraction: float) -> tuple[float, float]:
+    """(lambda_A, lambda_B), the sharp phases' tensions, from the multipliers lambda of
+    the area and mu of :class:`PhaseAreaConstraint`: lambda + (1 - f) mu and
+    lambda - f mu (the tension jump lambda_B - lambda_A = -mu)."""
+    return (area_multiplier + (1.0 - fraction) * phase_area_multiplier,
+            area_multiplier - fraction * phase_area_multiplier)
 
 
 def volume_weight(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -147,16 +209,3 @@ def volume_weight(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     psi = 0.5 + VOLUME_A * (x - x * x2 / 3) + VOLUME_B * (x * x2 / 3 - x * x2 * x2 / 5)
     return psi, (1 - x2) * (VOLUME_A + VOLUME_B * x2), (
         -2 * x * (VOLUME_A + VOLUME_B * x2) + 2 * VOLUME_B * x * (1 - x2))
-
-
-def phase_delta(phi: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """delta~(phi) = (c / eps) q^2 g, q = 1 - phi^2, g = a + b phi^2, and its first two
-    derivatives: (c / eps)(-4 phi q g + 2 b phi q^2) and
-    (c / eps)(-4 q g + 8 phi^2 g - 16 b phi^2 q + 2 b q^2)."""
-    c = DELTA_CONSTANT / eps
-    p2 = phi * phi
-    q = 1 - p2
-    g = PHASE_DELTA_A + PHASE_DELTA_B * p2
-    b = PHASE_DELTA_B
-    return (c * q * q * g, c * (-4 * phi * q * g + 2 * b * phi * q * q),
-            c * (-4 * q * g + 8 * p2 * g - 16 * b * p2 * q + 2 * b * q * q))

@@ -14,8 +14,6 @@ from ..units import (
     AREA_CONSTANT,
     BENDING_CONSTANT,
     DELTA_CONSTANT,
-    PHASE_DELTA_A,
-    PHASE_DELTA_B,
     SQRT2,
     VOLUME_A,
     VOLUME_B,
@@ -84,19 +82,6 @@ def volume_weight(x):
     of phi and the phase-area indicator of u."""
     x2 = x * x
     return 0.5 + VOLUME_A * x * (1.0 - x2 / 3.0) + VOLUME_B * x * x2 * (1.0 / 3.0 - x2 / 5.0)
-
-
-@nb.njit(cache=True, fastmath=REDUCE)
-def phase_area_value(phi, u, w, eps):
-    """A_A = sum w delta~(phi) psi(u) alone (phase_area_value_gradient's value)."""
-    c = DELTA_CONSTANT / eps
-    total = 0.0
-    for i in range(phi.size):
-        p2 = phi[i] * phi[i]
-        q = 1.0 - p2
-        psi = volume_weight(u[i])
-        total += w[i] * c * q * q * (PHASE_DELTA_A + PHASE_DELTA_B * p2) * psi
-    return total
 
 
 @nb.njit(cache=True)
@@ -213,30 +198,6 @@ def combine(coefficients, arrays, out):
         if a != 0.0:
             for i in range(n):
                 out[i] += a * arrays[c, i]
-
-
-@nb.njit(cache=True, fastmath=REDUCE)
-def phase_area_value_gradient(phi, u, w, eps, g0, g1):
-    """A_A = sum w delta~(phi) psi(u); g0 = delta~'(phi) psi(u), g1 = delta~(phi) psi'(u).
-
-    delta~ = (c / eps) q^2 (a + b phi^2), q = 1 - phi^2 (units.PHASE_DELTA_A, _B);
-    delta~' = (c / eps) 2 phi q (b q - 2 (a + b phi^2)).
-    """
-    c = DELTA_CONSTANT / eps
-    total = 0.0
-    for i in range(phi.size):
-        p = phi[i]
-        p2 = p * p
-        q = 1.0 - p2
-        g = PHASE_DELTA_A + PHASE_DELTA_B * p2
-        x = u[i]
-        x2 = x * x
-        psi = volume_weight(x)
-        d = c * q * q * g
-        g0[i] = 2.0 * c * p * q * (PHASE_DELTA_B * q - 2.0 * g) * psi
-        g1[i] = d * (1.0 - x2) * (VOLUME_A + VOLUME_B * x2)
-        total += w[i] * d * psi
-    return total
 
 
 @nb.njit(cache=True)

@@ -10,6 +10,7 @@ import numpy as np
 
 from ..dynamics import equilibrium_multipliers
 from ..model import Evaluation
+from ..model.constraints import phase_tensions
 from ..scene import Setup, stiffness
 from .base import Step, Tracker
 
@@ -66,10 +67,18 @@ class Measures(Tracker):
             "step": step.step, "t": step.t, "dt": step.dt, "energy": ev.energy,
             **{f"energy_{k}": v for k, v in ev.parts.items()},
             **values, **free_volume(self.setup, step.state, values),
-            "tension": mus.pop("area"), "pressure": self._pressure(mus),
+            "tension": self._tension(mus), "pressure": self._pressure(mus),
             **{f"multiplier_{k}": v for k, v in mus.items()},
             "rate": rate, "residual": residual, "rejected": step.rejected,
         }
+
+    def _tension(self, mus: dict) -> float:
+        """The area multiplier lambda (popped from ``mus``); with two phases the sharp
+        tension lambda_B of phase B (``model.constraints.phase_tensions``)."""
+        lam = mus.pop("area")
+        if "phase_area" not in mus:
+            return lam
+        return phase_tensions(lam, mus["phase_area"], self.setup.scene.phases.fraction)[1]
 
     def _pressure(self, mus: dict) -> float:
         """-mu of the volume constraint (popped from ``mus``), or the fixed pressure."""

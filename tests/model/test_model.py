@@ -126,9 +126,15 @@ def test_volume_moments_and_gradients_match_direct_sums(geometry):
     np.testing.assert_allclose(out, dpsi, rtol=1e-14, atol=1e-15)
 
 
-def _phase_area(setup):
-    names = [c.name for c in setup.model.constraints]
-    return setup.model.targets[names.index("phase_area")]
+def _phase_share(grid, state, eps):
+    """A_A / M, the share of phase A that C_A = A_A - f M holds (C_A(0) = A_A,
+    C_A(0) - C_A(1) = M)."""
+    from phasefield_vesicle.model import Workspace
+    from phasefield_vesicle.model.constraints import PhaseAreaConstraint
+
+    ws = Workspace(grid, state)
+    a_a = PhaseAreaConstraint(eps, 0.0).value(ws)
+    return a_a / (a_a - PhaseAreaConstraint(eps, 1.0).value(ws))
 
 
 def test_phase_weight_constants_have_unit_mass_and_no_second_moment():
@@ -141,27 +147,27 @@ def test_phase_weight_constants_have_unit_mass_and_no_second_moment():
 
 
 @pytest.mark.parametrize("fraction", [0.1, 0.3])
-def test_phase_area_of_a_cap_is_the_sharp_cap_area(scene_factory, fraction):
-    """A_A of a tanh cap (xi along the sphere, eps across it) against the exact cap area
-    4 pi f: the corrected functional's model error is O(eps^3, xi^3), so at fixed eps / h
-    the discretization's h^2 sets the order; the plain int delta_eps (1 + u)/2 misses by
-    the O(xi^2) boundary moment and the O(eps^2) int K (8 % of a 10 % cap at eps = 0.1)."""
+def test_phase_share_of_a_cap_is_the_sharp_cap_fraction(scene_factory, fraction):
+    """The share A_A / M held by C_A on a tanh cap (xi along the sphere, eps across it)
+    against the exact fraction f: the model error is O(eps^3, xi^3), the discrete
+    gradient's (h / eps)^2 is what is left (1.6e-3 of a 30 % cap at eps / h = 3, 4e-4 at
+    6); the plain int delta_eps (1 + u)/2 misses by the O(xi^2) boundary moment and the
+    O(eps^2) int K (8 % of a 10 % cap at eps = 0.1)."""
     from phasefield_vesicle.model.composition import surface_delta
 
-    errors, naive = [], []
-    for eps in (0.1, 0.05):
-        box = 1.0 + 0.3 + 8 * eps
-        n = round(box / (eps / 3))
+    eps = 0.05
+    box = 1.0 + 0.3 + 8 * eps
+    errors = []
+    for per_h in (3, 6):
+        n = round(box / (eps / per_h))
         setup = build(scene_factory(cells=(n, 2 * n), eps=eps, grid={"box": [box, 2 * box]},
                                     phases={"fraction": fraction, "interface_width": 1.5 * eps,
                                             "initial": "cap"}))
-        exact = 4 * np.pi * fraction
-        errors.append(abs(_phase_area(setup) / exact - 1))
-        phi, u = setup.state
-        plain = setup.grid.integrate(surface_delta(phi, eps)[0] * (1 + u) / 2)
-        naive.append(abs(plain / exact - 1))
-    assert errors[1] < 1e-4
-    assert errors[1] < 0.01 * naive[1]
+        errors.append(abs(_phase_share(setup.grid, setup.state, eps) - fraction))
+    phi, u = setup.state
+    plain = setup.grid.integrate(surface_delta(phi, eps)[0] * (1 + u) / 2) / (4 * np.pi)
+    assert errors[0] < 1e-3
+    assert errors[1] < 0.1 * abs(plain - fraction)
     assert np.log2(errors[0] / errors[1]) > 1.8
 
 
@@ -183,33 +189,31 @@ def test_phase_area_ignores_a_shift_of_the_bulk_composition(scene_factory):
     assert change[0.02] < 0.03 * (0.02 / 2 * 4 * np.pi)
 
 
-def test_phase_area_of_a_budded_shape_is_the_sharp_domain_area(scene_factory):
-    """A two-lobed (Cassini) vesicle with a neck of radius 0.45 whose upper lobe is phase
-    A, boundary at the neck: the held A_A against the exact area of that lobe on the
-    sharp surface: 7e-6 of the total area (the plain form: 1e-3)."""
+def test_phase_share_of_a_budded_shape_is_the_sharp_domain_fraction():
+    """A two-lobed (Cassini) vesicle with a neck of radius 0.45 whose upper lobe above
+    z = 0.2 is phase A (44 % of the area, int_A K dA = 3.7 pi, not 4 pi f): the held share
+    against the exact fraction on the sharp surface, 1.2e-4 (the plain int delta_eps
+    (1 + u)/2 misses A_A by 4.5e-4 of the total area)."""
     import math
 
     from phasefield_vesicle.grids import CylindricalBackend
     from phasefield_vesicle.model.composition import surface_delta
-    from phasefield_vesicle.model.constraints import PhaseAreaConstraint
-    from phasefield_vesicle.model.kernels import phase_area_value
     from phasefield_vesicle.shapes import MeridianDistance
 
-    a, eps, xi = math.sqrt(1.2025), 0.05, 0.06  # neck sqrt(a^2 - 1) = 0.45
+    a, eps, xi, z0 = math.sqrt(1.2025), 0.05, 0.06, 0.2  # neck sqrt(a^2 - 1) = 0.45
     theta = np.linspace(0.0, np.pi, 4001)
     c2 = np.cos(2 * theta)
     rho = np.sqrt(c2 + np.sqrt(c2**2 + a**4 - 1))
     r, z = rho * np.sin(theta), rho * np.cos(theta)
     ds = np.hypot(np.diff(r), np.diff(z))
     band = 2 * np.pi * 0.5 * (r[1:] + r[:-1]) * ds
-    exact, total = float(band[z[1:] > 0].sum()), float(band.sum())
+    exact, total = float(band[0.5 * (z[1:] + z[:-1]) > z0].sum()), float(band.sum())
     h = eps / 3
     grid = CylindricalBackend((round(1.9 / h), round(4.4 / h)), (1.9, 4.4))
     gr, gz = grid.meridian_coordinates()
     phi = np.tanh(MeridianDistance(np.stack([r, z], 1))(gr, gz) / (math.sqrt(2) * eps))
-    u = np.tanh(gz / (math.sqrt(2) * xi))  # the boundary circle at the neck, z = 0
-    w = grid.cell_volumes.ravel()
-    held = phase_area_value(phi.ravel(), u.ravel(), w, PhaseAreaConstraint(eps).eps)
+    u = np.tanh((gz - z0) / (math.sqrt(2) * xi))
+    share = _phase_share(grid, np.stack([phi, u]), eps)
     plain = grid.integrate(surface_delta(phi, eps)[0] * (1 + u) / 2)
-    assert abs(held - exact) / total < 1e-4
-    assert abs(plain - exact) > 10 * abs(held - exact)
+    assert abs(share - exact / total) < 2e-4
+    assert abs(plain - exact) / total > 2 * abs(share - exact / total)
