@@ -144,3 +144,26 @@ def test_progress_eta_extrapolates_the_recent_fall_of_the_rate():
         clock[0] = float(i)
         p.sample(float(i), 10.0 ** (i - 10))  # rising again
     assert p.eta(9.0) is None
+
+
+def test_progress_eta_ignores_the_pace_of_t_while_dt_grows():
+    """A steady relaxation with an adaptive dt doubling every step, t_end = 1e9: the
+    pace of t predicts nothing (it gave 7e10 s on a run that ended a minute later);
+    at a steady pace it gives the time to t_end."""
+    import io
+
+    from phasefield_vesicle.run import Progress
+
+    clock = [0.0]
+    p = Progress(True, 1e9, 1e-8, stream=io.StringIO())
+    p.elapsed = lambda: clock[0]
+    for i in range(6):
+        clock[0] = float(i)
+        p.sample(2.0**i, 0.5)  # the rate stalls: no estimate from it either
+    assert p.eta(32.0) is None
+    p = Progress(True, 100.0, 1e-8, stream=io.StringIO())
+    p.elapsed = lambda: clock[0]
+    for i in range(6):
+        clock[0] = float(i)
+        p.sample(10.0 * i, 0.5)
+    assert p.eta(50.0) == pytest.approx(5.0)
