@@ -146,24 +146,24 @@ def test_progress_eta_extrapolates_the_recent_fall_of_the_rate():
     assert p.eta(9.0) is None
 
 
-def test_progress_eta_ignores_the_pace_of_t_while_dt_grows():
-    """A steady relaxation with an adaptive dt doubling every step, t_end = 1e9: the
-    pace of t predicts nothing (it gave 7e10 s on a run that ended a minute later);
-    at a steady pace it gives the time to t_end."""
+def test_progress_eta_follows_the_pace_of_t_only_where_t_leads():
+    """A relaxation with t_end = 1e9 whose dt doubles every step while its rate stalls:
+    the pace of t predicts nothing (it gave 7e10 s on a run that ended a minute later);
+    a run whose t / t_end leads the percentage gets the time to t_end."""
     import io
 
     from phasefield_vesicle.run import Progress
 
     clock = [0.0]
-    p = Progress(True, 1e9, 1e-8, stream=io.StringIO())
-    p.elapsed = lambda: clock[0]
-    for i in range(6):
-        clock[0] = float(i)
-        p.sample(2.0**i, 0.5)  # the rate stalls: no estimate from it either
-    assert p.eta(32.0) is None
-    p = Progress(True, 100.0, 1e-8, stream=io.StringIO())
-    p.elapsed = lambda: clock[0]
-    for i in range(6):
-        clock[0] = float(i)
-        p.sample(10.0 * i, 0.5)
-    assert p.eta(50.0) == pytest.approx(5.0)
+    for t_end, times, expected in ((1e9, [2.0**i for i in range(6)], None),
+                                   (100.0, [10.0 * i for i in range(6)], 5.0)):
+        p = Progress(True, t_end, 1e-8, stream=io.StringIO())
+        p.elapsed = lambda: clock[0]
+        for i, t in enumerate(times):
+            clock[0] = float(i)
+            p.fraction(t, 1e-4)  # the rate stalls: it predicts nothing either
+            p.sample(t, 1e-4)
+        if expected is None:
+            assert p.eta(times[-1]) is None
+        else:
+            assert p.eta(times[-1]) == pytest.approx(expected)

@@ -18,10 +18,10 @@ class Progress(Tracker):
     larger of t / t_end and the log-rate progress (never receding); the ETA extrapolates
     what the recent records predict: the wall time for log(rate) to reach log(tolerance)
     at its recent rate of fall, or for t to reach t_end at its recent pace, whichever
-    comes first ("--" while neither falls towards its limit, and the pace is not used
-    while it is still speeding up: an adaptive dt that grows makes it predict anything,
-    10^10 s on a relaxation with t_end = 10^9 that ended a minute later). The elapsed
-    time is ``clock``'s (over all resumes)."""
+    comes first ("--" while neither falls towards its limit). The pace of t counts only
+    while t / t_end leads the percentage: a relaxation whose t_end is far (10^9) ends by
+    its rate, and the pace of its growing dt had predicted 10^10 s for a level that
+    ended a minute later. The elapsed time is ``clock``'s (over all resumes)."""
 
     #: records (wall time, t, log rate) the ETA extrapolates from
     WINDOW = 6
@@ -37,6 +37,7 @@ class Progress(Tracker):
         self.first_rate: float | None = None
         self._last = 0.0
         self._frac = 0.0
+        self._time_leads = True
         self._recent: list[tuple[float, float, float]] = []
 
     def elapsed(self) -> float:
@@ -52,6 +53,7 @@ class Progress(Tracker):
             span = math.log(self.first_rate / self.tol)
             by_rate = math.log(self.first_rate / max(rate, self.tol)) / span
         self._frac = min(max(self._frac, by_time, by_rate), 1.0)
+        self._time_leads = by_time >= by_rate
         return self._frac
 
     def sample(self, t: float, rate: float) -> None:
@@ -73,18 +75,9 @@ class Progress(Tracker):
         if fall < 0:
             left.append(max(logs[-1] - math.log(self.tol), 0.0) / -fall)
         pace = (times[-1] - times[0]) / span
-        if pace > 0 and np.isfinite(self.t_end) and not self._speeding_up(wall, times):
+        if pace > 0 and np.isfinite(self.t_end) and self._time_leads:
             left.append(max(self.t_end - t, 0.0) / pace)
         return min(left) if left else None
-
-    @staticmethod
-    def _speeding_up(wall: np.ndarray, times: np.ndarray) -> bool:
-        """Whether t advanced more than twice as fast over the later half of the records."""
-        m = len(wall) // 2
-        early, late = wall[m] - wall[0], wall[-1] - wall[m]
-        if early <= 0 or late <= 0:
-            return False
-        return (times[-1] - times[m]) / late > 2.0 * (times[m] - times[0]) / early
 
     def update(self, step: int, t: float, energy: float, rate: float,
                force: bool = False) -> None:
