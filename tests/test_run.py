@@ -156,12 +156,13 @@ def test_progress_eta_follows_the_pace_of_t_only_where_t_leads():
 
     clock = [0.0]
     for t_end, times, expected in ((1e9, [2.0**i for i in range(6)], None),
-                                   (100.0, [10.0 * i for i in range(6)], 5.0)):
+                                   (60.0, [10.0 * i for i in range(6)], 1.0)):
         p = Progress(True, t_end, 1e-8, stream=io.StringIO())
         p.elapsed = lambda: clock[0]
+        p.fraction(0.0, 1.0)  # the first rate: 1e-4 below is half way to the tolerance
         for i, t in enumerate(times):
             clock[0] = float(i)
-            p.fraction(t, 1e-4)  # the rate stalls: it predicts nothing either
+            p.fraction(t, 1e-4)  # the rate stalls: it predicts nothing
             p.sample(t, 1e-4)
         if expected is None:
             assert p.eta(times[-1]) is None
