@@ -717,17 +717,23 @@ SPANS_3D = SPANS
 DEGREES_3D = DEGREES
 
 
-def section_limits(sec: dict, band: float, spans=SPANS_3D,
-                   degrees=DEGREES_3D) -> tuple[Side, Side]:  # fmt: skip
+def section_limits(sec: dict, band: float, spans=SPANS_3D, degrees=DEGREES_3D,
+                   materials=None) -> tuple[Side, Side]:
     """One-sided limits of H K kappa_nu kappa_tau twist and dH/dnu along a normal
-    section (3D); positions are not fitted (the section passes through the boundary)."""
+    section (3D); positions are not fitted (the section passes through the boundary).
+    With ``materials`` ((k, C, kG) of A, of B) H and dH/dnu of side n come from the
+    moment field (:func:`moment_field`), as on the meridian (:func:`one_sided_limits`)."""
     sides = []
-    for side in (-1, 1):
+    for n, side in enumerate((-1, 1)):
         vals, errs, fits = {}, {}, {}
+        h_field = sec["H"]
+        if materials is not None:
+            h_field = moment_field(sec["H"], sec["kappa_tau"], sec["u"], materials, n)
         for q in ("H", "kappa_tau", "twist"):
-            f = fit_one_sided(sec["x"], sec[q], side, band, spans, degrees)
+            y = h_field if q == "H" else sec[q]
+            f = fit_one_sided(sec["x"], y, side, band, spans, degrees)
             vals[q], errs[q], fits[q] = f.value, f.error, f
-        f = fit_one_sided(sec["x"], sec["H"], side, band, spans, degrees, target="slope")
+        f = fit_one_sided(sec["x"], h_field, side, band, spans, degrees, target="slope")
         fits["dH"] = f
         vals["dH"], errs["dH"] = f.slope, f.slope_error
         sides.append(Side(vals, errs, fits))

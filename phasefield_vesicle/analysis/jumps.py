@@ -722,8 +722,9 @@ def check_curve_3d(grid, phi, u, mat_a, mat_b, sigma, tol, band, points=24,
     sections = normal_sections(ip, iu, pts, tang, reach, step)
     kappa_g, _ = geodesic_curvature(ip, iu, pts)
     per_point, kgs = [], []
+    materials = tuple((m.k, m.C, m.kG) for m in (mat_a, mat_b))
     for sec, kg in zip(sections, kappa_g, strict=True):
-        a, b = section_limits(sec, band)
+        a, b = section_limits(sec, band, materials=materials)
         _plane_geometry(sec, band, a, b)
         kg = float(kg)
         kgs.append(kg)

@@ -368,6 +368,16 @@ def test_moment_field_fits_remove_the_diffuse_interpolation_tail():
     miss_fixed = abs(fixed[1]["dH"] - eb["dH"])
     assert miss_plain > 0.1 and miss_fixed < 0.01
     assert plain[1].error("dH") > 10 * fixed[1].error("dH")
+    # the 3D normal sections fit the same moment field: the meridian as a section
+    sec = {"x": s - loc_u.s, "H": h_diffuse, "kappa_tau": kt, "twist": np.zeros_like(s),
+           "u": u}
+    sec_fixed = bd.section_limits(sec, band, materials=mats)
+    sec_plain = bd.section_limits(sec, band)
+    for exact, fit in zip((ea, eb), sec_fixed, strict=True):
+        for q in ("H", "dH"):
+            assert abs(fit[q] - exact[q]) <= 3 * fit.error(q) + 1e-9, (q, fit[q], exact[q])
+    assert abs(sec_plain[1]["dH"] - eb["dH"]) > 0.1
+    assert abs(sec_fixed[1]["dH"] - eb["dH"]) < 0.01
 
 
 def test_the_boundary_circle_is_read_from_the_outer_limits(sharp_solutions):
