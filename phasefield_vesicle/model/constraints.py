@@ -166,17 +166,18 @@ class PhaseAreaConstraint:
         return q2, 0.5 * self.eps * q2 + well / self.eps, (well, phi**3 - phi, 3 * phi**2 - 1)
 
     def value(self, ws: Workspace) -> float:
-        _, s, _ = self._well(ws)
-        return float(ws.w @ (self._weight(ws)["G"] * s))
+        q2 = ws.grid.gradient_square(ws.phi).ravel()
+        return kernels.phase_share_value(ws.phi.ravel(), ws.state[1].ravel(), q2, ws.w,
+                                         self.eps, self.fraction)
 
     def value_gradient(self, ws: Workspace, grad: np.ndarray) -> float:
-        eps, big = self.eps, self._weight(ws)
-        q2, s, (well, well1, _) = self._well(ws)
-        lap = ws.grid.weighted_laplace(big["G"], ws.phi).ravel()
-        grad[0] = (-eps * lap + 0.5 * eps * big["phi"] * q2
-                   + (big["phi"] * well + big["G"] * well1) / eps).reshape(ws.phi.shape)
-        grad[1] = (big["u"] * s).reshape(ws.phi.shape)
-        return float(ws.w @ (big["G"] * s))
+        phi, u = ws.phi.ravel(), ws.state[1].ravel()
+        q2 = ws.grid.gradient_square(ws.phi).ravel()
+        big_g = np.empty(phi.size)
+        kernels.phase_share_weight(phi, u, self.fraction, big_g)
+        lap = ws.grid.weighted_laplace(big_g, ws.phi).ravel()
+        return kernels.phase_share_gradient(phi, u, q2, lap, ws.w, self.eps, self.fraction,
+                                            grad[0].reshape(-1), grad[1].reshape(-1))
 
     def hessian(self, ws: Workspace) -> dict:
         grid, eps, big = ws.grid, self.eps, self._weight(ws)

@@ -14,6 +14,8 @@ from ..units import (
     AREA_CONSTANT,
     BENDING_CONSTANT,
     DELTA_CONSTANT,
+    PHASE_DELTA_A,
+    PHASE_DELTA_B,
     SQRT2,
     VOLUME_A,
     VOLUME_B,
@@ -82,6 +84,50 @@ def volume_weight(x):
     of phi and the phase-area indicator of u."""
     x2 = x * x
     return 0.5 + VOLUME_A * x * (1.0 - x2 / 3.0) + VOLUME_B * x * x2 * (1.0 / 3.0 - x2 / 5.0)
+
+
+@nb.njit(cache=True, fastmath=REDUCE)
+def phase_share_value(phi, u, q2, w, eps, fraction):
+    """C_A = sum w G S, G = c_A (psi(u) - f)(a + b phi^2), S = eps/2 |grad phi|^2 + W/eps
+    (``q2`` = |grad phi|^2; model/constraints.py, PhaseAreaConstraint)."""
+    total = 0.0
+    for i in range(phi.size):
+        p2 = phi[i] * phi[i]
+        big_g = (AREA_CONSTANT * (volume_weight(u[i]) - fraction)
+                 * (PHASE_DELTA_A + PHASE_DELTA_B * p2))
+        total += w[i] * big_g * (0.5 * eps * q2[i] + 0.25 * (p2 - 1.0) ** 2 / eps)
+    return total
+
+
+@nb.njit(cache=True)
+def phase_share_weight(phi, u, fraction, out):
+    """out = G = c_A (psi(u) - f)(a + b phi^2), the weight of the Dirichlet part."""
+    for i in range(phi.size):
+        out[i] = (AREA_CONSTANT * (volume_weight(u[i]) - fraction)
+                  * (PHASE_DELTA_A + PHASE_DELTA_B * phi[i] * phi[i]))
+
+
+@nb.njit(cache=True, fastmath=REDUCE)
+def phase_share_gradient(phi, u, q2, lap, w, eps, fraction, g0, g1):
+    """C_A and its gradients, given q2 = |grad phi|^2 and lap = L_G phi:
+    g0 = -eps L_G phi + eps/2 G_phi q2 + (G_phi W + G W') / eps, g1 = G_u S."""
+    total = 0.0
+    for i in range(phi.size):
+        p = phi[i]
+        p2 = p * p
+        x = u[i]
+        x2 = x * x
+        share = AREA_CONSTANT * (volume_weight(x) - fraction)
+        g = PHASE_DELTA_A + PHASE_DELTA_B * p2
+        big_g = share * g
+        g_phi = share * 2.0 * PHASE_DELTA_B * p
+        well = 0.25 * (p2 - 1.0) ** 2
+        s = 0.5 * eps * q2[i] + well / eps
+        g0[i] = (-eps * lap[i] + 0.5 * eps * g_phi * q2[i]
+                 + (g_phi * well + big_g * (p2 - 1.0) * p) / eps)
+        g1[i] = AREA_CONSTANT * g * (1.0 - x2) * (VOLUME_A + VOLUME_B * x2) * s
+        total += w[i] * big_g * s
+    return total
 
 
 @nb.njit(cache=True)
