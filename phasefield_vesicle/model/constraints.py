@@ -123,12 +123,11 @@ class PhaseAreaConstraint:
       change of the profile across the membrane (the g' terms of its Euler-Lagrange
       equation cancel by equipartition), as the diffuse area is; delta~ alone is not:
       it measures the profile's width at first order, and the equilibrium profile's
-      width is set by the multipliers, the spontaneous curvature and the grid (1-3 % at
-      eps / h = 2.7, differently in the two phases), which put the phi = 0 domain up to
-      2.6 % of its area off (docs/two-phase.md, "Phase area").
+      width moves with the multipliers, the spontaneous curvature and the grid,
+      differently in the two phases (docs/two-phase.md, "Phase area", item 4).
     * The share A_A - f M rather than A_A against a number, because what the
-      discretization leaves of that width error (the discrete profile's equipartition
-      holds to O((h / eps)^2)) is common to both phases and cancels.
+      discretization leaves (the discrete profile's equipartition holds to
+      O((h / eps)^2)) is common to both phases and cancels.
 
     Holding it by a multiplier makes the composition flow Allen-Cahn with a global
     Lagrange multiplier (conserved), the choice allowed by issue 4. In the sharp limit
