@@ -118,8 +118,11 @@ class Certificate:
         head = "".join(f"{'w = ' + format(lv.width, '.3g'):>12}" for lv in self.levels)
         lines.append(f"  {'condition':<11}{head}  {'order':>6}  verdict")
         for r in self.rows:
-            cells = "".join(f"{_cell(res, st):>12}" for res, st in
-                            zip(r["residuals"], r["statuses"], strict=True))
+            if r["condition"] == "boundaries":  # counts, not residuals
+                cells = "".join(f"{int(n):>11} " for n in r["residuals"])
+            else:
+                cells = "".join(f"{_cell(res, st):>12}" for res, st in
+                                zip(r["residuals"], r["statuses"], strict=True))
             order = "-" if r["order"] is None else f"{r['order']:.2f}"
             lines.append(f"  {r['condition']:<11}{cells}  {order:>6}  {r['verdict']}"
                          + (f" ({r['note']})" if r.get("note") else ""))
@@ -150,11 +153,47 @@ def measured_order(widths: list[float], residuals: list[float]) -> float | None:
     return float(np.polyfit(np.log(w[ok]), np.log(r[ok]), 1)[0])
 
 
+def _position(b) -> float:
+    """Where a boundary (or cut) lies: its radius, or the mean radius of a 3D curve."""
+    loc = b.location
+    return float(loc.get("r", loc.get("radius_mean", 0.0)))
+
+
+def _same_boundaries(levels: list[Level]) -> tuple[list, list[str]]:
+    """Per level the boundary that continues the stored state's first one (the nearest in
+    radius), and a reason for each level whose number of boundaries differs from the
+    stored state's: the refinement relaxed into another composition, so the levels do
+    not refine one equilibrium."""
+    first = levels[0].report.boundaries
+    if not first:
+        return [None] * len(levels), []
+    ref = _position(first[0])
+    chosen, changed = [], []
+    for lv in levels:
+        bs = lv.report.boundaries
+        chosen.append(min(bs, key=lambda b: abs(_position(b) - ref)) if bs else None)
+        if len(bs) != len(first):
+            where = ", ".join(f"{_position(b):.4g}" for b in bs)
+            changed.append(f"level {_factor(lv.factor)} (eps = {lv.eps:.4g}) has {len(bs)} "
+                           f"phase boundaries (radii {where}) where the stored state has "
+                           f"{len(first)}: the refined run relaxed into another composition, "
+                           "so the levels do not refine one equilibrium")
+    return chosen, changed
+
+
 def summarize(levels: list[Level]) -> tuple[list[dict[str, Any]], list[str]]:
-    """Per condition (first boundary of each level): residuals, statuses, order, verdict."""
-    per_level = [{c.name: c for b in lv.report.boundaries[:1] for c in b.conditions}
-                 for lv in levels]
+    """Per condition (the boundary that continues the stored state's first one):
+    residuals, statuses, order, verdict; a change in the number of boundaries between
+    levels is a row of its own that fails (:func:`_same_boundaries`)."""
+    chosen, changed = _same_boundaries(levels)
+    per_level = [{c.name: c for c in b.conditions} if b is not None else {}
+                 for b in chosen]
     rows, reasons = [], []
+    if changed:
+        counts = [float(len(lv.report.boundaries)) for lv in levels]
+        rows.append({"condition": "boundaries", "residuals": counts, "errors": [0.0] * len(counts),
+                     "tolerances": [0.0] * len(counts), "statuses": ["pass"] * len(counts),
+                     "order": None, "verdict": "FAIL", "note": "; ".join(changed)})
     for name in per_level[-1]:
         conds = [p.get(name) for p in per_level]
         if any(c is None for c in conds):

@@ -72,3 +72,29 @@ def test_levels_extend_the_factors_and_reuse_the_stored_ones(relaxed, capsys):
     assert level_factors(5)[3:] == pytest.approx((0.5 / np.sqrt(2), 0.25))
     assert main(["check", str(relaxed), "--refine", "--levels", "1"]) == 2
     assert "at least 2 levels" in capsys.readouterr().err
+
+
+def test_a_level_that_changes_the_boundaries_fails_with_the_reason(relaxed):
+    """A refined level whose state has one boundary more than the stored one (the
+    Gaussian scene's fourth level nucleated a speck of phase B at its pole) does not
+    refine the stored equilibrium: a 'boundaries' row fails and names the levels; the
+    conditions are still tabulated for the boundary that continues the stored one."""
+    import copy
+    import dataclasses
+
+    from phasefield_vesicle.certify import Certificate, summarize
+
+    cert = certify(relaxed, progress=False)
+    levels = list(cert.levels)
+    report = copy.deepcopy(levels[-1].report)
+    speck = copy.deepcopy(report.boundaries[0])
+    speck.location = {**speck.location, "r": 0.0056}
+    report.boundaries.insert(0, speck)
+    levels[-1] = dataclasses.replace(levels[-1], report=report)
+    rows, _ = summarize(levels)
+    by_name = {r["condition"]: r for r in rows}
+    assert by_name["boundaries"]["verdict"] == "FAIL"
+    assert "level 1/2" in by_name["boundaries"]["note"]
+    assert len(rows) == len(cert.rows) + 1  # every condition row is still there
+    changed = Certificate("x", levels, rows)
+    assert changed.verdict == "FAIL" and "boundaries" in changed.table()
