@@ -67,8 +67,9 @@ AREA_MOMENT = (math.pi**2 - 6.0) / 6.0
 VOLUME_A = math.pi**2 / 8.0
 VOLUME_B = -5.0 * (math.pi**2 / 8.0 - 0.75)
 
-#: The phase area A_A = int delta~_eps(phi) psi(u) dx with the membrane weight
-#: delta~ = delta_eps(phi) (a + b phi^2): int sech^4 t (a + b tanh^2 t) dt = 4/3 (unit
+#: The weight g = a + b phi^2 of the phase area's membrane measure (model/constraints.py,
+#: PhaseAreaConstraint), which on the tanh profile is delta~ = delta_eps(phi) g:
+#: int sech^4 t (a + b tanh^2 t) dt = 4/3 (unit
 #: weight across the profile) and int t^2 sech^4 t (a + b tanh^2 t) dt = 0 (no second
 #: moment), so int delta~ f dx - int_Gamma f dA = O(eps^4) instead of the
 #: 0.645 eps^2 int f K dA of delta_eps, which is not a topological constant on a domain.
