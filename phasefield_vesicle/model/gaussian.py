@@ -80,9 +80,7 @@ class GaussianTerm:
         self._c = self.delta_kg * 2 * math.pi * float(np.prod(grid.spacing))
         self._w = grid.cell_volumes.ravel()
         self._reg = (1e-3 / eps) ** 2
-        axis = np.zeros(grid.shape)
-        axis[0] = 1.0 / grid.spacing[0]  # the cells next to the axis carry the pole term
-        self._axis = axis.ravel()
+        self._axis = _pole_operator(grid.shape, grid.spacing[0])
 
     def _parts(self, state: np.ndarray):
         """Everything the energy and its derivatives need, cell by cell: G(phi) and its
@@ -93,17 +91,16 @@ class GaussianTerm:
         h, h1, h2 = smoothstep(np.clip(u, -1.0, 1.0))
         h1, h2 = self._sign * h1, np.where(np.abs(u) < 1.0, h2, 0.0)
         a, b, p, q = dr @ phi, dz @ phi, dr @ h, dz @ h
-        s, m = np.sqrt(a * a + b * b + self._reg), self._axis
+        s, ah = np.sqrt(a * a + b * b + self._reg), self._axis @ h
         f = b * (b * p - a * q)
         fx = (-b * q, 2 * b * p - a * q)  # dF/da, dF/db
         return {
             "G": (0.75 * (1 - phi * phi), -1.5 * phi, -1.5), "h": (h, h1, h2),
-            "x": (a, b), "y": (p, q), "s": s, "f": f, "fx": fx,
-            "Phi": f / s + m * s * h,
-            "Phi_x": tuple(fx[i] / s - f * x / s**3 + m * h * x / s
+            "x": (a, b), "y": (p, q), "s": s, "f": f, "fx": fx, "ah": ah,
+            "Phi": f / s + s * ah,
+            "Phi_x": tuple(fx[i] / s - f * x / s**3 + ah * x / s
                            for i, x in enumerate((a, b))),
             "Phi_y": (b * b / s, -a * b / s),
-            "Phi_h": m * s,
         }
 
     def _energy_partials(self, state: np.ndarray):
@@ -118,7 +115,7 @@ class GaussianTerm:
         """dE/dh at fixed phi (h taken as a free field)."""
         g, dt = v["G"][0], self._dt
         return self._c * (dt[0] @ (g * v["Phi_y"][0]) + dt[1] @ (g * v["Phi_y"][1])
-                          + g * v["Phi_h"])
+                          + self._axis.T @ (g * v["s"]))
 
     def gradient(self, state: np.ndarray) -> np.ndarray:
         """The W-gradient (dE/dphi, dE/du) / w, shaped like the state."""
@@ -149,15 +146,15 @@ class GaussianTerm:
         and they tripled the LU's fill (10x its time) for no change of the Newton step.
         """
         v = self._parts(ws.state)
-        (g, g1, g2), (h, h1, h2), c = v["G"], v["h"], self._c
-        (a, b), (p, q), s, f, fx, m = v["x"], v["y"], v["s"], v["f"], v["fx"], self._axis
+        (g, g1, g2), (_, h1, h2), c = v["G"], v["h"], self._c
+        (a, b), (p, q), s, f, fx, ah = v["x"], v["y"], v["s"], v["f"], v["fx"], v["ah"]
         x, s3, s5 = (a, b), s**3, s**5
         fxy = {(0, 0): 0.0, (0, 1): -b, (1, 0): 2 * b, (1, 1): -a}  # d^2 F / dx_i dy_k
         fy = (b * b, -a * b)
         fxx = {(0, 0): 0.0, (0, 1): -q, (1, 0): -q, (1, 1): 2 * p}
         phi_xx = {(i, j): fxx[i, j] / s - (fx[i] * x[j] + fx[j] * x[i]) / s3
                   - f * (i == j) / s3 + 3 * f * x[i] * x[j] / s5
-                  + m * h * ((i == j) / s - x[i] * x[j] / s3)
+                  + ah * ((i == j) / s - x[i] * x[j] / s3)
                   for i in (0, 1) for j in (0, 1)}
         phi_xy = {(i, k): fxy[i, k] / s - fy[k] * x[i] / s3 for i in (0, 1) for k in (0, 1)}
         d, dt, diag = self._d, self._dt, sparse.diags
@@ -166,9 +163,9 @@ class GaussianTerm:
                              for i in (0, 1))
                        + sum(dt[i] @ diag(g * w) @ d[j] for (i, j), w in phi_xx.items()))
         phi_h = c * (sum(diag(g1 * v["Phi_y"][k]) @ d[k] for k in (0, 1))
-                     + diag(g1 * v["Phi_h"])
+                     + diag(g1 * s) @ self._axis
                      + sum(dt[i] @ diag(g * w) @ d[k] for (i, k), w in phi_xy.items())
-                     + sum(dt[i] @ diag(g * m * x[i] / s) for i in (0, 1)))
+                     + sum(dt[i] @ diag(g * x[i] / s) for i in (0, 1)) @ self._axis)
         e_h = self._d_energy_dh(v)
         inv_w = diag(1.0 / self._w)
         blocks = {
@@ -183,3 +180,19 @@ class GaussianTerm:
             mat.data[np.abs(mat.data) < floor] = 0.0
             mat.eliminate_zeros()
         return blocks
+
+
+def _pole_operator(shape: tuple[int, int], dr: float) -> sparse.csr_matrix:
+    """The pole term's h on the cells next to the axis, (7/6 h_0 - 1/6 h_1) / dr per row
+    z (h_1 the next cell out), 0 elsewhere: minus the axis end of sum_i (D_r h)_i dr
+    for the fourth-order D_r with mirror ghosts (h_-1 = h_0, h_-2 = h_1), so that the
+    pole term and the boundary term telescope for any h on the grid, as
+    2 pi h(0) + 2 pi int n_z h' ds do in the continuum. With h_0 alone (the earlier
+    form) a patch of the other phase one cell wide at the axis gained a spurious
+    (1/6) 2 pi |Delta kG| (docs/theory.md, "Certifying an equilibrium")."""
+    nr, nz = shape
+    j = np.arange(nz)
+    rows = np.concatenate([j, j])
+    cols = np.concatenate([j, nz + j])  # cell (0, j) and (1, j) of the (nr, nz) raveling
+    vals = np.concatenate([np.full(nz, 7.0 / 6.0), np.full(nz, -1.0 / 6.0)]) / dr
+    return sparse.csr_matrix((vals, (rows, cols)), shape=(nr * nz, nr * nz))

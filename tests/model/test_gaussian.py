@@ -50,6 +50,24 @@ def test_cap_on_a_sphere_gives_gauss_bonnet(fraction, moduli):
         assert 1.8 < math.log2(errors[0] / errors[1]) < 2.2
 
 
+@pytest.mark.parametrize("width", [1, 2])
+def test_a_patch_of_the_other_phase_at_the_axis_gains_nothing(width):
+    """u = -1 on the cells next to the axis at the top pole (a patch of phase B inside
+    the cap, ``width`` cells wide): the sharp change is [kG] K pi r^2 (1e-3 here). The
+    pole term telescopes with the boundary term's D_r h, so the diffuse energy moves by
+    that much; with h_0 alone in the pole term the one-cell patch had gained 0.26 (the
+    Gaussian scene nucleated such specks on fine grids)."""
+    setup = _sphere_with_cap(0.25, 0.05)
+    ws = Workspace(setup.grid, setup.state)
+    base = _term(setup).contribute(ws, np.zeros_like(setup.state))
+    r, z = setup.grid.meridian_coordinates()
+    patch = setup.state.copy()
+    patch[1][(r < width * setup.grid.spacing[0]) & (z > 0.7)] = -1.0
+    changed = _term(setup).contribute(Workspace(setup.grid, patch), np.zeros_like(patch))
+    sharp = abs(MODULI[0] - MODULI[1]) * np.pi * (width * setup.grid.spacing[0]) ** 2
+    assert abs(changed - base) < 5 * sharp + 2e-3
+
+
 def test_a_ring_domain_counts_its_own_pole_phases():
     """A ring of phase A between polar angles 0.6 and 1.4, phase B at both poles:
     int_A K dA = 2 pi (cos 0.6 - cos 1.4). The pole term is the coarea line integral of
