@@ -38,17 +38,20 @@ docs/two-phase.md.
 Energy and gradients use fourth-order central differences D_r, D_z
 (grids/cylindrical.py). With (a, b) = (D_r phi, D_z phi), (p, q) = (D_r h, D_z h),
 F = b^2 p - a b q, s = (a^2 + b^2 + r^2)^(1/2) (r = 1e-3 / eps, against
-|grad phi| ~ 1 / (sqrt2 eps) on the membrane), G = (3/4)(1 - phi^2), m = 1 / dr on the
-cells next to the axis and 0 elsewhere, and c = Delta kG 2 pi dr dz, the energy is
-c sum G Phi, Phi = F / s + m s h, and
+|grad phi| ~ 1 / (sqrt2 eps) on the membrane), G = (3/4)(1 - phi^2), the pole value
+P h = (7/6 h_0 - 1/6 h_1) / dr on the cells next to the axis (h_1 the next cell out) and
+0 elsewhere, and c = Delta kG 2 pi dr dz, the energy is c sum G Phi,
+Phi = F / s + s P h. P is minus the axis end of sum_i (D_r h)_i dr for the mirrored
+fourth-order D_r, so the pole term and the boundary term telescope for any h on the
+grid (:func:`_pole_operator`), and
 
 .. math::
     \partial_\phi E = c\,[G' \Phi + D_r^T(G\,\Phi_a) + D_z^T(G\,\Phi_b)],\qquad
-    \partial_u E = c\, h'(u)\,[D_r^T(G\,\Phi_p) + D_z^T(G\,\Phi_q) + G\,\Phi_h],
+    \partial_u E = c\, h'(u)\,[D_r^T(G\,\Phi_p) + D_z^T(G\,\Phi_q) + P^T(G s)],
 
-with the slot derivatives Phi_a = -b q / s - F a / s^3 + m h a / s, Phi_b =
-(2 b p - a q) / s - F b / s^3 + m h b / s, Phi_p = b^2 / s, Phi_q = -a b / s,
-Phi_h = m s; divided by the cell volumes for the W-gradient. The Hessian is exact too.
+with the slot derivatives Phi_a = -b q / s - F a / s^3 + (P h) a / s, Phi_b =
+(2 b p - a q) / s - F b / s^3 + (P h) b / s, Phi_p = b^2 / s, Phi_q = -a b / s;
+divided by the cell volumes for the W-gradient. The Hessian is exact too.
 """
 
 from __future__ import annotations
