@@ -631,8 +631,10 @@ def check_solution(sol, materials=None, sigma: float | None = None, **kw) -> Jum
 
 
 def phase_tensions(tension: float, phase_area_multiplier: float) -> tuple[float, float]:
-    """(lambda_A, lambda_B) of the sharp model from the phase-field multipliers:
-    F = E + lambda A + mu_A A_A - p V = E + (lambda + mu_A) A_A + lambda A_B - p V."""
+    """(lambda_A, lambda_B) of the sharp model from summary.json's ``tension``, which is
+    already lambda_B, and mu_A: lambda_A = lambda_B + mu_A (the jump [lambda] = -mu_A;
+    the multipliers of the flow are turned into lambda_B by
+    ``model.constraints.phase_tensions``)."""
     return tension + phase_area_multiplier, tension
 
 

@@ -146,6 +146,7 @@ class PhaseAreaConstraint:
         self.eps, self.fraction = eps, fraction
         #: C_A is held at zero; its error is measured against phase A's area
         self.scale = 4.0 * np.pi * fraction
+        self._big_g: np.ndarray | None = None  # G, reused by every gradient
 
     def _weight(self, ws: Workspace) -> dict:
         """G = c_A g(phi) (psi(u) - f) and its derivatives, flat."""
@@ -172,9 +173,10 @@ class PhaseAreaConstraint:
     def value_gradient(self, ws: Workspace, grad: np.ndarray) -> float:
         phi, u = ws.phi.ravel(), ws.state[1].ravel()
         q2 = ws.grid.gradient_square(ws.phi).ravel()
-        big_g = np.empty(phi.size)
-        kernels.phase_share_weight(phi, u, self.fraction, big_g)
-        lap = ws.grid.weighted_laplace(big_g, ws.phi).ravel()
+        if self._big_g is None or self._big_g.size != phi.size:
+            self._big_g = np.empty(phi.size)
+        kernels.phase_share_weight(phi, u, self.fraction, self._big_g)
+        lap = ws.grid.weighted_laplace(self._big_g, ws.phi).ravel()
         return kernels.phase_share_gradient(phi, u, q2, lap, ws.w, self.eps, self.fraction,
                                             grad[0].reshape(-1), grad[1].reshape(-1))
 
