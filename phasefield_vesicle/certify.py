@@ -229,9 +229,12 @@ def summarize(levels: list[Level]) -> tuple[list[dict[str, Any]], list[str]]:
 
 # ------------------------------------------------------------------ refined levels
 def refined_scene(scene: Scene, factor: float, cells: tuple[int, ...],
-                  box: tuple[float, ...]) -> Scene:
-    """The scene at widths (eps, xi) x factor on the same box with cells / factor."""
+                  box: tuple[float, ...], factorization: str | None = None) -> Scene:
+    """The scene at widths (eps, xi) x factor on the same box with cells / factor
+    (and the LU ``factorization``, if given: it does not change the equilibrium)."""
     data = scene_to_dict(scene)
+    if factorization is not None:
+        data.setdefault("dynamics", {})["factorization"] = factorization
     grid = data.setdefault("grid", {})
     grid["interface_width"] = scene.grid.interface_width * factor
     grid["cells"] = [max(4, round(n / factor)) for n in cells]
@@ -287,12 +290,20 @@ def _reusable(directory: Path, scene: Scene) -> bool:
         stored = res.scene()
     except Exception:
         return False
-    return bool(res.summary.get("converged")) and scene_to_dict(stored) == scene_to_dict(scene)
+    return bool(res.summary.get("converged")) and _physics(stored) == _physics(scene)
+
+
+def _physics(scene: Scene) -> dict:
+    """The scene less the choice of LU, which does not change the equilibrium."""
+    data = scene_to_dict(scene)
+    data.get("dynamics", {}).pop("factorization", None)
+    return data
 
 
 def certify(directory: str | Path, factors: tuple[float, ...] = FACTORS,
             band: float | None = None, progress: bool = True, stream=sys.stderr) -> Certificate:
     """Refine, relax and check the stored equilibrium in ``directory`` (module docstring)."""
+    from .dynamics.linear import pardiso_available
     from .io.atomic import _jsonable, write_json
     from .io.results import load_result
     from .plan import step_cost
@@ -315,9 +326,12 @@ def certify(directory: str | Path, factors: tuple[float, ...] = FACTORS,
     if base.not_converged is not None:
         cert.rows, cert.reasons = summarize(levels)
         return cert
-    plans = [(f, refined_scene(scene, f, cells, box)) for f in factors[1:]]
+    lu = "pardiso" if pardiso_available() else None
+    plans = [(f, refined_scene(scene, f, cells, box, lu)) for f in factors[1:]]
     stored_steps = int(res.summary.get("steps") or res.checkpoint["step"] or 50)
     if progress and stream is not None:
+        which = "PARDISO" if lu else "SuperLU (pip install 'phasefield-vesicle[pardiso]' is faster)"
+        print(f"  linear solve of the refined levels: {which}", file=stream)
         total = 0.0
         for f, sc in plans:
             cost = step_cost(build(sc))[0]

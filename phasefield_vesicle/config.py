@@ -233,6 +233,13 @@ class DynamicsSection:
         "grids, stabilized in 3d",
         choices=("auto", "jacobian", "stabilized"),
     )
+    factorization: str = key(
+        "superlu",
+        doc="sparse LU of the 'jacobian' linear part: 'superlu' (SciPy; serial, "
+        "bit-reproducible on resume) or 'pardiso' (Intel MKL through pypardiso, the "
+        "optional extra phasefield-vesicle[pardiso]; several times faster on fine grids)",
+        choices=("superlu", "pardiso"),
+    )
     scheme: str = key(
         "RK111",
         doc="IMEX Runge-Kutta tableau (imex stepper only)",

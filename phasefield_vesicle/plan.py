@@ -36,13 +36,13 @@ def step_cost(setup: Setup) -> tuple[float, float, int]:
         return 4 * t_eval, t_eval, mem
     from .dynamics.linear import JacobianLinear
 
-    lin = JacobianLinear(model)
+    lin = JacobianLinear(model, scene.dynamics.factorization)
     t0 = time.perf_counter()
     lin.prepare(x, np.zeros(len(model.constraints)))
     lu = lin.solver(1.0)
     t_lu = time.perf_counter() - t0
     lu(x)
-    mem += lin._lu[1.0].L.nnz * 12 + lin._lu[1.0].U.nnz * 12
+    mem += lin._lu[1.0].nnz * 12
     return 4 * t_eval + t_lu, t_eval, mem
 
 

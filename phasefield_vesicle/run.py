@@ -30,7 +30,7 @@ import numpy as np
 from . import signals
 from .config import Scene, scene_to_dict
 from .dynamics import TABLEAUX, DtController, IMEXStepper
-from .errors import Interrupted, RunFailed
+from .errors import ConfigError, Interrupted, RunFailed
 from .io.results import Result, ResultWriter
 from .model import Evaluation
 from .scene import Setup, build
@@ -380,12 +380,24 @@ def _leg(summary: dict, overrides: list[str]) -> dict:
             "wall_seconds": summary.get("wall_seconds"), "set": overrides}
 
 
+def _require_pardiso(scene: Scene) -> None:
+    from .dynamics.linear import pardiso_available
+
+    if not pardiso_available():
+        raise ConfigError(scene.source, "dynamics.factorization", "'pardiso' needs pypardiso "
+                          "and Intel MKL (pip install 'phasefield-vesicle[pardiso]'); "
+                          "allowed without them: 'superlu'")
+
+
 def run_imex(setup: Setup, rec: Recorder, start: dict | None = None) -> tuple[str, dict]:
     """The adaptive IMEX loop: step, accept or reject, record, until a stop rule."""
     d = setup.scene.dynamics
     model = setup.model
     linear = linear_part(setup.scene)
-    stepper = IMEXStepper(model, TABLEAUX[d.scheme], linear, d.constraint_tolerance)
+    if linear == "jacobian" and d.factorization == "pardiso":
+        _require_pardiso(setup.scene)
+    stepper = IMEXStepper(model, TABLEAUX[d.scheme], linear, d.constraint_tolerance,
+                          factorization=d.factorization)
     ctrl = DtController(d.dt or 1e-4, d.dt_max)
     x, t, step = setup.state, 0.0, 0
     if start is not None:
@@ -421,6 +433,7 @@ def run_imex(setup: Setup, rec: Recorder, start: dict | None = None) -> tuple[st
         ctrl.accepted(res.easy)
         rec.record(step, t, dt, x, ev, ctrl.total_rejections, loop())
     return reason, {"rejected_steps": ctrl.total_rejections, "linear": linear,
+                    "factorization": d.factorization if linear == "jacobian" else None,
                     "scheme": d.scheme}
 
 

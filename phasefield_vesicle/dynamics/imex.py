@@ -62,10 +62,11 @@ class IMEXStepper:
         constraint_tolerance: float = 1e-9,
         energy_slack: float = 1e-12,
         max_newton: int = 12,
+        factorization: str = "superlu",
     ):
         self.model = model
         self.tableau = tableau
-        self.linear = LINEAR_PARTS[linear](model)
+        self.linear = LINEAR_PARTS[linear](model, factorization)
         self.constraint_tolerance = constraint_tolerance
         self.energy_slack = energy_slack
         self.max_newton = max_newton

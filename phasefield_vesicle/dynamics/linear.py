@@ -13,9 +13,17 @@ r"""The implicit linear part A of the IMEX step: two strategies behind one inter
     (linearly implicit / Rosenbrock-Euler), factorized by sparse LU once per step. It
     leaves the translation mode free; as dt grows the step becomes a Newton step of the
     constrained equilibrium, which converges quadratically in a few tens of steps.
+
+The LU of ``jacobian`` is SciPy's SuperLU (``dynamics.factorization = "superlu"``, the
+default: serial and bit-reproducible) or Intel MKL's PARDISO through pypardiso
+(``"pardiso"``, the optional extra ``phasefield-vesicle[pardiso]``: a nested-dissection,
+multithreaded LU, several times faster on the fine grids of ``check --refine``;
+docs/numerics.md).
 """
 
 from __future__ import annotations
+
+import weakref
 
 import numpy as np
 from scipy import sparse
@@ -23,12 +31,73 @@ from scipy.sparse import linalg as spla
 
 from ..model import Model
 
+FACTORIZATIONS = ("superlu", "pardiso")
+
+
+class SuperLUFactor:
+    """SciPy's SuperLU of a sparse matrix (column ordering ``ordering``)."""
+
+    def __init__(self, matrix: sparse.spmatrix, ordering: str):
+        self._lu = spla.splu(matrix.tocsc(), permc_spec=ordering)
+
+    @property
+    def nnz(self) -> int:
+        return int(self._lu.L.nnz + self._lu.U.nnz)
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        return self._lu.solve(b)
+
+
+class PardisoFactor:
+    """MKL PARDISO's LU of a sparse matrix (pypardiso; real unsymmetric, mtype 11).
+    The factorization lives in MKL's memory and is released with this object."""
+
+    def __init__(self, matrix: sparse.spmatrix):
+        from pypardiso import PyPardisoSolver
+
+        self._matrix = matrix.tocsr()
+        self._solver = PyPardisoSolver(mtype=11)
+        weakref.finalize(self, self._solver.free_memory, True)
+        self._solver.factorize(self._matrix)
+
+    @property
+    def nnz(self) -> int:
+        return int(self._solver.get_iparm(18))  # nonzeros in the factors
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        return self._solver.solve(self._matrix, b)
+
+
+def pardiso_available() -> bool:
+    """Whether pypardiso and MKL's runtime can be loaded."""
+    try:
+        from pypardiso import PyPardisoSolver
+
+        PyPardisoSolver()
+    except (ImportError, OSError):
+        return False
+    return True
+
+
+def factorize(matrix: sparse.spmatrix, factorization: str, ordering: str = "COLAMD"):
+    """The LU of ``matrix`` by ``factorization`` (FACTORIZATIONS); RuntimeError if it is
+    singular."""
+    if factorization == "pardiso":
+        from pypardiso.pardiso_wrapper import PyPardisoError
+
+        try:
+            return PardisoFactor(matrix)
+        except PyPardisoError as err:
+            raise RuntimeError(str(err)) from err
+    return SuperLUFactor(matrix, ordering)
+
 
 class StabilizedLinear:
     name = "stabilized"
     field_diagonal = True  # a field with zero right-hand side has a zero solution
 
-    def __init__(self, model: Model):
+    def __init__(self, model: Model, factorization: str = "superlu"):
+        """``factorization`` is unused: the solve is a transform."""
         self.model = model
         self._solve = model.make_solver()
 
@@ -46,10 +115,11 @@ class JacobianLinear:
     name = "jacobian"
     field_diagonal = False
 
-    def __init__(self, model: Model):
+    def __init__(self, model: Model, factorization: str = "superlu"):
         self.model = model
+        self.factorization = factorization
         self._jac: sparse.csc_matrix | None = None
-        self._lu: dict[float, spla.SuperLU] = {}
+        self._lu: dict[float, SuperLUFactor | PardisoFactor] = {}
         # measured at 64 x 176 (one field) and 72 x 220 (two fields): minimum degree on
         # A + A^T factors one field fastest (0.3 s vs 0.7 s COLAMD) but is 4-14x slower
         # than COLAMD on the coupled (phi, u) system
@@ -64,7 +134,7 @@ class JacobianLinear:
             n = self._jac.shape[0]
             matrix = sparse.identity(n, format="csc") + tau * self._jac
             try:
-                self._lu[tau] = spla.splu(matrix, permc_spec=self.ordering)
+                self._lu[tau] = factorize(matrix, self.factorization, self.ordering)
             except RuntimeError:  # exactly singular: the caller rejects and shrinks dt
                 return lambda b, out=None, fields=None: _into(out, np.full_like(b, np.nan))
         lu = self._lu[tau]
