@@ -3,7 +3,8 @@
 The stored equilibrium, at interface widths (eps, xi), is carried to (eps, xi) / sqrt 2
 and (eps, xi) / 2 at the same eps / h (the signed distances atanh(phi) sqrt2 eps and
 atanh(u) sqrt2 xi are interpolated and the profiles rebuilt at the new widths), relaxed
-there from that warm start to the scene's steady state, and checked at every level
+there from that warm start to the scene's steady state (each level starts from the
+equilibrium of the level before it, the nearest in width), and checked at every level
 (:mod:`phasefield_vesicle.check`, eq. 52-54). Against w = max(eps, xi), each
 condition's residual gives a measured order, the least-squares slope of log |r| against
 log w over the levels where the state resolves it.
@@ -340,16 +341,18 @@ def certify(directory: str | Path, factors: tuple[float, ...] = FACTORS,
                   f"{list(sc.grid.cells)}, about {cost:.2f} s a step", file=stream)
         print(f"  estimate: up to {total:.0f} s (at most the stored run's {stored_steps} "
               "steps per level from the warm start)", file=stream)
-    state0 = np.asarray(res.state(), float)
+    source = (grid0, np.asarray(res.state(), float), widths)
     for f, sc in plans:
         out = directory / "refine" / f"w{f:.4f}"
         t0 = time.perf_counter()
         if not _reusable(out, sc):
             setup = build(sc)
-            warm = onto_constraints(setup.model, carry_state(grid0, state0, widths,
-                                                              setup.grid, _widths(sc)))
+            warm = onto_constraints(setup.model, carry_state(*source, setup.grid,
+                                                              _widths(sc)))
             run(sc, out, progress=progress, state=warm, overwrite=True)
-        summary = load_result(out).summary
+        done = load_result(out)
+        summary = done.summary
+        source = (done.grid_backend(), np.asarray(done.state(), float), _widths(sc))
         levels.append(Level(f, *_eps_xi(_widths(sc)), tuple(sc.grid.cells), out,
                             check_result(out, band=None if band is None else band * f),
                             int(summary.get("steps", 0)), time.perf_counter() - t0))
