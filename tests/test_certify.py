@@ -98,3 +98,16 @@ def test_a_level_that_changes_the_boundaries_fails_with_the_reason(relaxed):
     assert len(rows) == len(cert.rows) + 1  # every condition row is still there
     changed = Certificate("x", levels, rows)
     assert changed.verdict == "FAIL" and "boundaries" in changed.table()
+
+
+def test_a_stored_level_is_reused_whatever_its_lu(relaxed):
+    """The choice of LU (SuperLU or PARDISO) does not change the equilibrium: a level run
+    with one is reused by a call that would run it with the other; a change of the
+    physics is not."""
+    from phasefield_vesicle.certify import _reusable
+
+    assert _reusable(relaxed, load_scene(builtin_config("default"), COARSE))
+    assert _reusable(relaxed, load_scene(builtin_config("default"),
+                                         [*COARSE, "dynamics.factorization=pardiso"]))
+    assert not _reusable(relaxed, load_scene(builtin_config("default"),
+                                             [*COARSE, "membrane.reduced_volume=0.91"]))
