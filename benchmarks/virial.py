@@ -18,7 +18,7 @@ import sys
 import numpy as np
 
 from phasefield_vesicle.analysis.interpolate import sample_on_surface
-from phasefield_vesicle.analysis.jumps import phase_tensions
+from phasefield_vesicle.analysis.jumps import summary_tensions
 from phasefield_vesicle.analysis.phases import measure_phases
 from phasefield_vesicle.io.results import load_result
 from phasefield_vesicle.model.composition import interpolate
@@ -52,7 +52,7 @@ for d in sys.argv[1:]:
     if isinstance(S["tension"], list):  # sharp: [lambda_A, lambda_B]
         lam_a, lam_b = S["tension"]
     else:
-        lam_a, lam_b = phase_tensions(S["tension"], S["multipliers"]["phase_area"])
+        lam_a, lam_b = summary_tensions(S["tension"], S["multipliers"]["phase_area"])
     terms = (-2 * np.trapezoid(2 * np.pi * r * k * c * (H - c), s), sigma * length,
              2 * (lam_a * frac + lam_b * (1 - frac)) * area, -3 * S["pressure"] * S["volume"])
     print(f"{d}: bending {terms[0]:+.4f}  line {terms[1]:+.4f}  tensions {terms[2]:+.4f}  "

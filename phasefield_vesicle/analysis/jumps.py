@@ -630,7 +630,7 @@ def check_solution(sol, materials=None, sigma: float | None = None, **kw) -> Jum
     return check_sharp(sol.arrays(), materials, sigma, **kw)
 
 
-def phase_tensions(tension: float, phase_area_multiplier: float) -> tuple[float, float]:
+def summary_tensions(tension: float, phase_area_multiplier: float) -> tuple[float, float]:
     """(lambda_A, lambda_B) of the sharp model from summary.json's ``tension``, which is
     already lambda_B, and mu_A: lambda_A = lambda_B + mu_A (the jump [lambda] = -mu_A;
     the multipliers of the flow are turned into lambda_B by
@@ -665,7 +665,7 @@ def check_phase_field(
         xi = float(phases.interface_width)
         k, c, g = (tuple(map(float, v)) for v in (phases.bending_modulus,
                    phases.spontaneous_curvature, phases.gaussian_modulus))  # fmt: skip
-        lam = phase_tensions(tension, phase_area_multiplier)
+        lam = summary_tensions(tension, phase_area_multiplier)
         mat_a = PhaseMaterial(k[0], c[0], g[0], lam[0])
         mat_b = PhaseMaterial(k[1], c[1], g[1], lam[1])
         sigma = float(phases.line_tension)

@@ -125,9 +125,10 @@ def test_fit_of_a_polynomial_is_exact_and_slopes_are_oriented():
         bd.fit_one_sided(x, y, 1, 1.95)
 
 
-def test_phase_field_tensions_from_the_multipliers():
-    """F = E + lambda A + mu_A A_A - p V: lambda_A = lambda + mu_A, lambda_B = lambda."""
-    assert jumps.phase_tensions(-0.8, -0.47) == pytest.approx((-1.27, -0.8))
+def test_phase_field_tensions_from_the_summary():
+    """summary.json's tension is lambda_B and the jump is [lambda] = -mu_A, so lambda_A =
+    lambda_B + mu_A."""
+    assert jumps.summary_tensions(-0.8, -0.47) == pytest.approx((-1.27, -0.8))
 
 
 # ------------------------------------------------------------------- phase field
