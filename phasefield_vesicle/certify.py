@@ -262,26 +262,6 @@ def carry_state(grid_from, state: np.ndarray, widths_from: tuple[float, ...], gr
     return np.stack(out)
 
 
-def onto_constraints(model, state: np.ndarray, tolerance: float = 1e-12,
-                     iterations: int = 30) -> np.ndarray:
-    """The state moved along the constraint gradients until every constraint holds its
-    target: X + sum_c mu_c dC_c/dX with mu from Newton's method on C(X) = targets (the
-    L2-nearest point of the constraint manifold to first order). A carried state has the
-    constraints of the old width; the flow starts from a feasible one."""
-    x = np.array(state, dtype=float)
-    w = model.grid.cell_volumes.reshape(1, *model.grid.shape)
-    for _ in range(iterations):
-        values, grads = model.constraint_values_gradients(x)
-        residual = values - model.targets
-        if np.max(np.abs(residual) / model.scales) < tolerance:
-            break
-        flat = grads.reshape(len(grads), -1)
-        jac = (flat * np.broadcast_to(w, grads.shape[1:]).reshape(1, -1)) @ flat.T
-        mu = np.linalg.lstsq(jac, -residual, rcond=1e-12)[0]
-        x += np.tensordot(mu, grads, axes=1)
-    return x
-
-
 def _reusable(directory: Path, scene: Scene) -> bool:
     """A finished steady-state run of the same scene is in ``directory``."""
     from .io.results import load_result
@@ -347,8 +327,8 @@ def certify(directory: str | Path, factors: tuple[float, ...] = FACTORS,
         t0 = time.perf_counter()
         if not _reusable(out, sc):
             setup = build(sc)
-            warm = onto_constraints(setup.model, carry_state(*source, setup.grid,
-                                                              _widths(sc)))
+            warm = setup.model.onto_constraints(carry_state(*source, setup.grid,
+                                                            _widths(sc)))
             run(sc, out, progress=progress, state=warm, overwrite=True)
         done = load_result(out)
         summary = done.summary

@@ -34,6 +34,7 @@ from .errors import ConfigError, Interrupted, RunFailed
 from .io.results import Result, ResultWriter
 from .model import Evaluation
 from .scene import Setup, build
+from .surface_targets import SurfaceTargets
 from .trackers import (
     Events,
     FiniteGuard,
@@ -93,6 +94,12 @@ class Recorder:
 
     def stop_reason(self, t: float, step: int) -> str | None:
         return self.trackers.stop_reason(t, step)
+
+    def restart_steady(self) -> None:
+        """Count the steady steps anew (the targets moved: surface_targets.py)."""
+        for tracker in self.trackers:
+            if isinstance(tracker, StopRules):
+                tracker.steady = 0
 
     def finish(self, reason: str, wall: float, extra: dict) -> dict:
         """The trackers' last look, the summary, and the stored end (final snapshot,
@@ -399,8 +406,11 @@ def run_imex(setup: Setup, rec: Recorder, start: dict | None = None) -> tuple[st
     stepper = IMEXStepper(model, TABLEAUX[d.scheme], linear, d.constraint_tolerance,
                           factorization=d.factorization)
     ctrl = DtController(d.dt or 1e-4, d.dt_max)
+    surface = SurfaceTargets(setup) if d.surface_constraints else None
     x, t, step = setup.state, 0.0, 0
     if start is not None:
+        if surface is not None:
+            surface.restore(start.get("surface_targets", []))
         x, t, step = start["state"], float(start["t"]), int(start["step"])
         ctrl.dt, ctrl.total_rejections = float(start["dt_next"]), int(start["rejected"])
         if np.size(start["stage_multipliers"]):
@@ -414,13 +424,22 @@ def run_imex(setup: Setup, rec: Recorder, start: dict | None = None) -> tuple[st
             return np.zeros(0) if a is None else a.copy()
 
         return {"dt_next": ctrl.dt, "stage_multipliers": saved(stepper.stage_multipliers),
-                "multiplier_rates": saved(stepper.multiplier_rates)}
+                "multiplier_rates": saved(stepper.multiplier_rates),
+                "surface_targets": np.zeros(0) if surface is None else surface.saved()}
 
     if start is None:
         rec.record(step, t, 0.0, x, ev, 0, loop())
     else:
         rec.resume_from(start, float(start["dt"]), loop(), ctrl.total_rejections)
-    while (reason := rec.stop_reason(t, step)) is None:
+    while True:
+        reason = rec.stop_reason(t, step)
+        if reason is not None:
+            if not (reason.startswith("steady state") and surface is not None
+                    and surface.correct(x)):
+                break
+            x = model.onto_constraints(x)  # the moved targets; then relax again
+            ev = model.evaluate(x)
+            rec.restart_steady()
         signals.check()
         dt = ctrl.dt
         res = stepper.step(x, ev, dt)
@@ -432,7 +451,8 @@ def run_imex(setup: Setup, rec: Recorder, start: dict | None = None) -> tuple[st
         x, ev = res.state, res.evaluation
         ctrl.accepted(res.easy)
         rec.record(step, t, dt, x, ev, ctrl.total_rejections, loop())
-    return reason, {"rejected_steps": ctrl.total_rejections, "linear": linear,
+    extra = {} if surface is None else surface.summary()
+    return reason, {**extra, "rejected_steps": ctrl.total_rejections, "linear": linear,
                     "factorization": d.factorization if linear == "jacobian" else None,
                     "scheme": d.scheme}
 

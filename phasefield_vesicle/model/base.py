@@ -149,6 +149,25 @@ class Model:
         return np.array([getattr(c, "scale", None) or abs(t)
                          for c, t in zip(self.constraints, self.targets, strict=True)])
 
+    def onto_constraints(self, state: np.ndarray, tolerance: float = 1e-12,
+                         iterations: int = 30) -> np.ndarray:
+        """The state moved along the constraint gradients until every constraint holds
+        its target: X + sum_c mu_c dC_c/dX with mu from Newton's method on C(X) =
+        targets (the L2-nearest point of the constraint manifold to first order): a
+        state carried to another width, or after the targets moved."""
+        x = np.array(state, dtype=float)
+        w = self.grid.cell_volumes.reshape(1, *self.grid.shape)
+        for _ in range(iterations):
+            values, grads = self.constraint_values_gradients(x)
+            residual = values - self.targets
+            if np.max(np.abs(residual) / self.scales) < tolerance:
+                break
+            flat = grads.reshape(len(grads), -1)
+            jac = (flat * np.broadcast_to(w, grads.shape[1:]).reshape(1, -1)) @ flat.T
+            mu = np.linalg.lstsq(jac, -residual, rcond=1e-12)[0]
+            x += np.tensordot(mu, grads, axes=1)
+        return x
+
     def constraint_values(self, state: np.ndarray) -> np.ndarray:
         """Values of the constraints (no gradients: the projection's inner iterations)."""
         ws = Workspace(self.grid, state)

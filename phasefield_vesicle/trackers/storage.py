@@ -42,6 +42,7 @@ class Storage(Tracker):
             dt_next=loop.get("dt_next", last.dt),
             stage_multipliers=np.asarray(loop.get("stage_multipliers", [])),
             multiplier_rates=np.asarray(loop.get("multiplier_rates", [])),
+            surface_targets=np.asarray(loop.get("surface_targets", [])),
         )
         self._last_checkpoint = time.monotonic()
 
