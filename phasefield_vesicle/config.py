@@ -235,7 +235,7 @@ class DynamicsSection:
     )
     surface_constraints: bool = key(
         False,
-        doc="hold area, volume and phase fraction on the phi = 0 surface: at each steady "
+        doc="imex: hold area, volume and phase fraction on the phi = 0 surface: at each steady "
         "state the diffuse targets are moved by the surface's offsets (1e-4 ... 6e-4 at "
         "eps / h = 2.7) and the flow relaxes again, until they are below 1e-6 "
         "(docs/numerics.md)",

@@ -99,7 +99,7 @@ class Recorder:
         """Count the steady steps anew (the targets moved: surface_targets.py)."""
         for tracker in self.trackers:
             if isinstance(tracker, StopRules):
-                tracker.steady = 0
+                tracker.restart()
 
     def finish(self, reason: str, wall: float, extra: dict) -> dict:
         """The trackers' last look, the summary, and the stored end (final snapshot,

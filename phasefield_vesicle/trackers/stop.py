@@ -29,6 +29,10 @@ class StopRules(Tracker):
     def handle(self, step: Step) -> None:
         self.steady = self.steady + 1 if step.rate < self.dynamics.tolerance else 0
 
+    def restart(self) -> None:
+        """Count the steady steps anew (the constraint targets moved)."""
+        self.steady = 0
+
     def stop_reason(self, t: float, step: int) -> str | None:
         d = self.dynamics
         if self.steady >= STEADY_STEPS:
