@@ -76,10 +76,11 @@ CONDITIONS = {
 #: and K = kappa_nu kappa_tau - twist^2 hold pointwise for the curvature tensor)
 DERIVED = ("kappa_nu", "K")
 
-#: tolerance coefficients c (residual allowance c * w) per condition for phase-field
-#: results, w = max(eps, xi): 1.5 times the largest (|residual| - 3 error) / w of the
-#: refinement study (benchmarks/jumps_convergence.py, 3 scenes x 4 levels), rounded up
-#: to a multiple of 0.25, at least 0.25 (docs/theory.md)
+#: tolerance coefficients c (residual allowance c * w * kappa, :class:`Tolerance`) per
+#: condition for phase-field results, w = max(eps, xi): 1.5 times the largest
+#: (|residual| - 3 error) / (w kappa) of the jump study's decided rows, rounded up to a
+#: multiple of 0.25, at least 0.25 (benchmarks/jumps_recheck.py on the runs of
+#: benchmarks/jumps_convergence.py: 4 scenes x 3 widths; docs/theory.md)
 WIDTH_COEFFICIENTS = {
     "position": 0.25,
     "tangent": 0.5,
@@ -88,9 +89,9 @@ WIDTH_COEFFICIENTS = {
     "gauss": 0.25,
     "moment": 0.25,
     "conormal": 0.25,
-    "normal": 0.75,
+    "normal": 0.5,
     "we_A": 0.5,
-    "we_B": 0.75,
+    "we_B": 0.25,
 }
 
 
@@ -111,7 +112,11 @@ class PhaseMaterial:
 
 @dataclass(frozen=True)
 class Tolerance:
-    """Allowed |residual|: floor + coefficient(condition) * width + fit_factor * error."""
+    """Allowed |residual|: floor + coefficient(condition) * width * curvature +
+    fit_factor * error, with ``curvature`` = max(1, |kappa|) over the principal
+    curvatures of both sides at the boundary: the width in units of the boundary's
+    smallest curvature radius (and of R0 where the surface is flatter than the unit
+    sphere), the length the diffuse profile must be small against."""
 
     floor: float = 1e-6
     width: float = 0.0
@@ -119,9 +124,9 @@ class Tolerance:
     fit_factor: float = 3.0
     coefficients: dict[str, float] = field(default_factory=dict)
 
-    def __call__(self, name: str, error: float) -> float:
+    def __call__(self, name: str, error: float, curvature: float = 1.0) -> float:
         c = self.coefficients.get(name, 0.0)
-        return self.floor + c * self.width + self.fit_factor * error
+        return self.floor + c * self.width * curvature + self.fit_factor * error
 
     def describe(self) -> dict[str, Any]:
         return {"floor": self.floor, "width": self.width, "spacing": self.spacing,
@@ -248,6 +253,12 @@ def _raw(a: dict, b: dict, ma: PhaseMaterial, mb: PhaseMaterial, sigma: float,
     return out
 
 
+def boundary_curvature(a: dict, b: dict) -> float:
+    """max(1, |kappa_nu|, |kappa_tau|) over both sides' one-sided values: the inverse of
+    the smallest curvature radius at the boundary (in 1 / R0, at least 1)."""
+    return max(1.0, *(abs(v[q]) for v in (a, b) for q in ("kappa_nu", "kappa_tau")))
+
+
 def evaluate_conditions(
     side_a: Side,
     side_b: Side,
@@ -261,6 +272,7 @@ def evaluate_conditions(
     extra = dict(extra or {})
     a, b = dict(side_a.values), dict(side_b.values)
     base = _raw(a, b, mat_a, mat_b, sigma, extra)  # also fills the derived kappa_nu, K
+    curvature = boundary_curvature(a, b)
     err = {k: 0.0 for k in base}
     moves = [(w, q, sd.error(q)) for w, sd, v in (("a", side_a, a), ("b", side_b, b))
              for q in v if q not in DERIVED]  # fmt: skip
@@ -280,12 +292,13 @@ def evaluate_conditions(
         "B_error": {k: float(side_b.error(k)) for k in b},
         "materials": {"A": mat_a.__dict__, "B": mat_b.__dict__},
         "line_tension": sigma,
+        "curvature": float(curvature),
         **{k: float(v) for k, v in extra.items()},
     }
     out = []
     for name, (r, s, va, vb) in base.items():
         res = r / s
-        tol = tolerance(name, err[name])
+        tol = tolerance(name, err[name], curvature)
         eq, label = CONDITIONS[name]
         out.append(Condition(name, eq, label, float(va), float(vb), float(res),
                              float(err[name]), float(tol),
