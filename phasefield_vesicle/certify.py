@@ -11,8 +11,8 @@ log w over the levels where the state resolves it.
 
 Verdict: **certified** (exit 0) when every condition passes at the finest level and
 every residual resolvable at two or more levels falls at order >= MIN_ORDER (a residual
-within its fit error, or below SETTLED = 0.1 of its tolerance, at every such level is at
-the noise floor and needs no order);
+within SIGNIFICANT = 3 fit errors, or below SETTLED = 0.1 of its tolerance, at every
+such level is at the noise floor and needs no order);
 **FAIL** (exit 1) when a condition fails at the finest level or its residual does not
 fall; **unresolvable** (exit 4) when the finest level still cannot decide a condition.
 The refined runs are kept in ``DIR/refine/`` and reused by a later call, and the
@@ -46,10 +46,13 @@ def level_factors(count: int) -> tuple[float, ...]:
 
 #: the least measured order at which a residual counts as falling with w
 MIN_ORDER = 0.8
-#: a residual below this fraction of its tolerance (or below its fit error) at every
-#: level is below what the check resolves, and needs no order: at fixed eps / h an
-#: O((h / eps)^2) discretization part does not fall with w
+#: a residual below this fraction of its tolerance (or within SIGNIFICANT fit errors)
+#: at every level is below what the check resolves, and needs no order: at fixed
+#: eps / h an O((h / eps)^2) discretization part does not fall with w
 SETTLED = 0.1
+#: fit errors within which a residual is indistinguishable from zero: the check's own
+#: fit_factor (analysis.jumps.Tolerance), so that no order is read off noise
+SIGNIFICANT = 3.0
 
 
 @dataclass
@@ -203,7 +206,7 @@ def summarize(levels: list[Level]) -> tuple[list[dict[str, Any]], list[str]]:
         resolved = [i for i, s in enumerate(status) if s != "unresolvable"]
         order = measured_order([levels[i].width for i in resolved],
                                [conds[i].residual for i in resolved])
-        noise = all(abs(conds[i].residual) <= max(conds[i].error,
+        noise = all(abs(conds[i].residual) <= max(SIGNIFICANT * conds[i].error,
                                                   SETTLED * conds[i].tolerance)
                     for i in resolved)
         row = {"condition": name, "residuals": [c.residual for c in conds],

@@ -111,3 +111,34 @@ def test_a_stored_level_is_reused_whatever_its_lu(relaxed):
                                          [*COARSE, "dynamics.factorization=pardiso"]))
     assert not _reusable(relaxed, load_scene(builtin_config("default"),
                                              [*COARSE, "membrane.reduced_volume=0.91"]))
+
+
+def test_a_residual_within_its_fit_errors_needs_no_order(relaxed):
+    """A residual indistinguishable from zero at every level (within 3 fit errors, the
+    check's own significance) is at the noise floor, even where it rises (the coat's
+    moment row: 4.8e-3 -> 1.83e-2 with fit errors 3.7e-2 -> 1.8e-2); the same rise
+    beyond its errors does not fall and fails."""
+    import copy
+    import dataclasses
+
+    from phasefield_vesicle.certify import summarize
+
+    levels = list(certify(relaxed, progress=False).levels)
+
+    def with_moment(residuals, errors):
+        out = []
+        for lv, r, e in zip(levels, residuals, errors, strict=True):
+            report = copy.deepcopy(lv.report)
+            for b in report.boundaries:
+                for c in b.conditions:
+                    if c.name == "moment":
+                        c.residual, c.error, c.tolerance = r, e, 3 * e + 0.03
+            out.append(dataclasses.replace(lv, report=report))
+        return {row["condition"]: row for row in summarize(out)[0]}["moment"]
+
+    rising = [4.8e-3, 9.0e-3, 1.83e-2]
+    noise = with_moment(rising, [3.7e-2, 2.5e-2, 1.8e-2])
+    assert noise["verdict"] == "pass" and noise["note"] == "at the noise floor"
+    real = with_moment(rising, [1e-4, 1e-4, 1e-4])
+    assert real["statuses"][-1] == "pass"  # it passes at the finest level, yet
+    assert real["verdict"] == "FAIL" and real["order"] < 0  # it does not fall
