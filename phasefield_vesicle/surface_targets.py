@@ -1,6 +1,6 @@
 r"""The constraints held on the phi = 0 surface (``[dynamics] surface_constraints``).
 
-The flow holds diffuse functionals: the area (the Ginzburg-Landau form of eq. 7), the
+The flow holds diffuse functionals: the area (its Ginzburg-Landau functional), the
 volume int psi(phi) dx and phase A's share of the membrane (model/constraints.py). Their
 targets are the values of the initial tanh profile. The relaxed profile is not that
 tanh (its width and shape across the membrane move with the multipliers, the curvature
