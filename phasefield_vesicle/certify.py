@@ -310,11 +310,15 @@ def certify(directory: str | Path, factors: tuple[float, ...] = FACTORS,
     if base.not_converged is not None:
         cert.rows, cert.reasons = summarize(levels)
         return cert
-    lu = "pardiso" if pardiso_available() else None
-    plans = [(f, refined_scene(scene, f, cells, box, lu)) for f in factors[1:]]
+    fields = 1 if scene.phases is None else 2
+    pardiso = pardiso_available()
+    plans = [(f, refined_scene(scene, f, cells, box,
+                               _factorization(pardiso, fields, cells, f)))
+             for f in factors[1:]]  # fmt: skip
     stored_steps = int(res.summary.get("steps") or res.checkpoint["step"] or 50)
     if progress and stream is not None:
-        which = "PARDISO" if lu else "SuperLU (pip install 'phasefield-vesicle[pardiso]' is faster)"
+        which = ("PARDISO from 50 000 unknowns" if pardiso else
+                 "SuperLU (pip install 'phasefield-vesicle[pardiso]' is faster)")
         print(f"  linear solve of the refined levels: {which}", file=stream)
         total = 0.0
         for f, sc in plans:
@@ -342,6 +346,20 @@ def certify(directory: str | Path, factors: tuple[float, ...] = FACTORS,
     cert.rows, cert.reasons = summarize(levels)
     write_json(directory / "refine" / "certificate.json", _jsonable(cert.to_dict()))
     return cert
+
+
+#: unknowns from which a refined level is factorized by PARDISO (when installed): on
+#: the two-field grids of benchmarks/results/factorization.csv it is even with SuperLU at
+#: 31 104 unknowns (0.75 s against 0.83 s) and 2.1x faster at 62 220
+PARDISO_FROM = 50_000
+
+
+def _factorization(pardiso: bool, fields: int, cells: tuple[int, ...],
+                   factor: float) -> str | None:
+    """PARDISO for a refined level with PARDISO_FROM unknowns or more, if installed;
+    otherwise the scene's own choice (None)."""
+    unknowns = fields * math.prod(round(n / factor) for n in cells)
+    return "pardiso" if pardiso and unknowns >= PARDISO_FROM else None
 
 
 def _eps_xi(widths: tuple[float, ...]) -> tuple[float, float]:

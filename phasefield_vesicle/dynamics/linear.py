@@ -82,6 +82,8 @@ def pardiso_available() -> bool:
 def factorize(matrix: sparse.spmatrix, factorization: str, ordering: str = "COLAMD"):
     """The LU of ``matrix`` by ``factorization`` (FACTORIZATIONS); RuntimeError if it is
     singular."""
+    if factorization not in FACTORIZATIONS:
+        raise ValueError(f"factorization {factorization!r}; allowed: {FACTORIZATIONS}")
     if factorization == "pardiso":
         from pypardiso.pardiso_wrapper import PyPardisoError
 
