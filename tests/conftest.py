@@ -27,3 +27,26 @@ def make_scene(geometry="axisymmetric", cells=(40, 80), eps=0.1, initial="sphere
 @pytest.fixture(scope="session")
 def scene_factory():
     return make_scene
+
+
+@pytest.fixture
+def interrupted_run(monkeypatch):
+    """run(scene, out) stopped by a KeyboardInterrupt (SIGINT) right after accepted step
+    ``step`` is recorded: the run stores its checkpoint there, as Ctrl-C would."""
+    from phasefield_vesicle.run import Recorder, run
+
+    def cut(scene, out, step: int) -> None:
+        original = Recorder.record
+
+        def record(self, at, *args, **kw):
+            rate = original(self, at, *args, **kw)
+            if at == step:
+                raise KeyboardInterrupt
+            return rate
+
+        monkeypatch.setattr(Recorder, "record", record)
+        with pytest.raises(KeyboardInterrupt):
+            run(scene, out)
+        monkeypatch.setattr(Recorder, "record", original)
+
+    return cut

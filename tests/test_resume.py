@@ -5,7 +5,7 @@ import pytest
 
 from phasefield_vesicle.errors import ResultError
 from phasefield_vesicle.io.results import load_result
-from phasefield_vesicle.run import Recorder, resume_run, run
+from phasefield_vesicle.run import resume_run, run
 
 
 class _Interrupt(Exception):
@@ -18,21 +18,10 @@ def _scene(scene_factory):
                          output={"every": 3, "progress": False})
 
 
-def test_resume_reproduces_the_uninterrupted_run(scene_factory, tmp_path, monkeypatch):
+def test_resume_reproduces_the_uninterrupted_run(scene_factory, tmp_path, interrupted_run):
     scene = _scene(scene_factory)
     full = run(scene, tmp_path / "full")
-    original = Recorder.record
-
-    def record(self, step, *args, **kw):
-        rate = original(self, step, *args, **kw)
-        if step == 10:
-            raise KeyboardInterrupt
-        return rate
-
-    monkeypatch.setattr(Recorder, "record", record)
-    with pytest.raises(KeyboardInterrupt):
-        run(scene, tmp_path / "cut")
-    monkeypatch.setattr(Recorder, "record", original)
+    interrupted_run(scene, tmp_path / "cut", 10)
     cut = load_result(tmp_path / "cut")
     assert cut.summary["stop_reason"] == "interrupted (SIGINT)"
     assert cut.checkpoint["step"] == 10

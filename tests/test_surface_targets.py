@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from phasefield_vesicle.io.results import load_result
-from phasefield_vesicle.run import Recorder, resume_run, run
+from phasefield_vesicle.run import resume_run, run
 from phasefield_vesicle.surface_targets import TOLERANCE
 
 
@@ -48,24 +48,13 @@ def test_the_surface_holds_the_scene_numbers(held):
     assert surface["converged"] and surface["stop_reason"] == "steady state"
 
 
-def test_a_resumed_run_keeps_its_moved_targets(scene_factory, held, tmp_path, monkeypatch):
+def test_a_resumed_run_keeps_its_moved_targets(scene_factory, held, tmp_path,
+                                              interrupted_run):
     """Interrupted after its first correction, the run resumes with the moved targets
     (from the checkpoint) and ends where the uninterrupted run ends."""
     full = held[1]
-    scene = _scene(scene_factory, True, every=1)
-    original = Recorder.record
-    cut_at = full["steps"] - 3
-
-    def record(self, step, *args, **kw):
-        rate = original(self, step, *args, **kw)
-        if step == cut_at:
-            raise KeyboardInterrupt
-        return rate
-
-    monkeypatch.setattr(Recorder, "record", record)
-    with pytest.raises(KeyboardInterrupt):
-        run(scene, tmp_path / "cut")
-    monkeypatch.setattr(Recorder, "record", original)
+    interrupted_run(_scene(scene_factory, True, every=1), tmp_path / "cut",
+                    full["steps"] - 3)
     stored = np.asarray(load_result(tmp_path / "cut").checkpoint["surface_targets"])
     assert stored.size and stored[-1] >= 1  # a correction was made before the cut
     resumed = resume_run(tmp_path / "cut", progress=False)
