@@ -17,6 +17,14 @@ such level is at the noise floor and needs no order);
 fall; **unresolvable** (exit 4) when the finest level still cannot decide a condition.
 The refined runs are kept in ``DIR/refine/`` and reused by a later call, and the
 certificate is written to ``DIR/refine/certificate.json``.
+
+At fixed eps / h a residual holds an O((h / eps)^2) part of the discrete profile that
+does not fall with w: it stalls once the O(w) part is below it. ``spacing`` (``check
+--refine --spacing S``) adds one level, the finest width on S times the cells (eps / h
+times S), relaxed from the finest level. A residual that does not fall at MIN_ORDER
+with w is then certified if it falls from the finest level to this one at order
+MIN_ORDER or more in h, beyond its fit errors: its stall is the grid's. The spacing
+level is then the finest level: every condition must pass there.
 """
 
 from __future__ import annotations
@@ -67,6 +75,7 @@ class Level:
     report: JumpReport
     steps: int | None = None  # None: the stored state itself
     wall: float = 0.0
+    spacing: float = 1.0  # cells relative to the fixed-eps/h path (certify's spacing)
 
     @property
     def width(self) -> float:
@@ -100,7 +109,8 @@ class Certificate:
         return {
             "source": self.source, "verdict": self.verdict, "min_order": MIN_ORDER,
             "levels": [{"factor": lv.factor, "eps": lv.eps, "xi": lv.xi, "width": lv.width,
-                        "cells": list(lv.cells), "directory": str(lv.directory),
+                        "spacing": lv.spacing, "cells": list(lv.cells),
+                        "directory": str(lv.directory),
                         "steps": lv.steps, "wall_seconds": lv.wall,
                         "verdict": lv.report.verdict} for lv in self.levels],
             "conditions": self.rows, "reasons": self.reasons,
@@ -115,11 +125,12 @@ class Certificate:
                      f"{'wall':>7}  check")
         for lv in self.levels:
             steps = "stored" if lv.steps is None else str(lv.steps)
+            name = _factor(lv.factor) + ("" if lv.spacing == 1.0 else f", h/{lv.spacing:g}")
             wall = "" if lv.steps is None else f"{lv.wall:.0f} s"
-            lines.append(f"  {_factor(lv.factor):<7} {lv.eps:>8.4g} {lv.xi:>8.4g}  "
+            lines.append(f"  {name:<7} {lv.eps:>8.4g} {lv.xi:>8.4g}  "
                          f"{list(lv.cells)!s:<14} {steps:>6} {wall:>7}  "
                          f"{lv.report.verdict}")
-        head = "".join(f"{'w = ' + format(lv.width, '.3g'):>12}" for lv in self.levels)
+        head = "".join(f"{_head(lv):>12}" for lv in self.levels)
         lines.append(f"  {'condition':<11}{head}  {'order':>6}  verdict")
         for r in self.rows:
             if r["condition"] == "boundaries":  # counts, not residuals
@@ -136,6 +147,10 @@ class Certificate:
         word = {"pass": "CERTIFIED", "FAIL": "FAIL", "unresolvable": "UNRESOLVABLE"}
         lines.append(f"  result: {word[self.verdict]}")
         return "\n".join(lines)
+
+
+def _head(lv: Level) -> str:
+    return f"w = {lv.width:.3g}" + ("" if lv.spacing == 1.0 else f" h/{lv.spacing:g}")
 
 
 def _factor(f: float) -> str:
@@ -198,12 +213,13 @@ def summarize(levels: list[Level]) -> tuple[list[dict[str, Any]], list[str]]:
         rows.append({"condition": "boundaries", "residuals": counts, "errors": [0.0] * len(counts),
                      "tolerances": [0.0] * len(counts), "statuses": ["pass"] * len(counts),
                      "order": None, "verdict": "FAIL", "note": "; ".join(changed)})
+    path = [i for i, lv in enumerate(levels) if lv.spacing == 1.0]  # fixed eps / h
     for name in per_level[-1]:
         conds = [p.get(name) for p in per_level]
         if any(c is None for c in conds):
             continue
         status = [c.status for c in conds]
-        resolved = [i for i, s in enumerate(status) if s != "unresolvable"]
+        resolved = [i for i in path if status[i] != "unresolvable"]
         order = measured_order([levels[i].width for i in resolved],
                                [conds[i].residual for i in resolved])
         noise = all(abs(conds[i].residual) <= max(SIGNIFICANT * conds[i].error,
@@ -212,6 +228,9 @@ def summarize(levels: list[Level]) -> tuple[list[dict[str, Any]], list[str]]:
         row = {"condition": name, "residuals": [c.residual for c in conds],
                "errors": [c.error for c in conds], "tolerances": [c.tolerance for c in conds],
                "statuses": status, "order": order}
+        h_order = _spacing_order(levels, conds, path)
+        if h_order is not None:
+            row["order_h"] = h_order
         if status[-1] == "unresolvable":
             row["verdict"] = "unresolvable"
             reasons.append(conds[-1].unresolvable_because())
@@ -225,10 +244,31 @@ def summarize(levels: list[Level]) -> tuple[list[dict[str, Any]], list[str]]:
             row["verdict"], row["note"] = "pass", "at the noise floor"
         elif order is not None and order >= MIN_ORDER:
             row["verdict"] = "pass"
+        elif h_order is not None and h_order >= MIN_ORDER:
+            row["verdict"] = "pass"
+            row["note"] = (f"stalls at fixed eps / h (order {order or 0.0:.2f}) and falls at "
+                           f"order {h_order:.2f} in h at the finest width: the grid's floor")
         else:
             row["verdict"], row["note"] = "FAIL", f"order below {MIN_ORDER:g}"
+            if levels[-1].spacing == 1.0:
+                row["note"] += ("; --spacing 1.5 tells whether the stall is the grid's "
+                                "(eps / h is fixed along the levels)")
         rows.append(row)
     return rows, [r for i, r in enumerate(reasons) if r and r not in reasons[:i]]
+
+
+def _spacing_order(levels: list[Level], conds: list, path: list[int]) -> float | None:
+    """Order in h of a residual from the finest fixed-eps/h level to the spacing level
+    (the last level, at the same width), if both decide it and the finest one's residual
+    lies beyond SIGNIFICANT fit errors; None otherwise."""
+    last, finest = len(levels) - 1, path[-1]
+    if levels[last].spacing == 1.0 or levels[last].width != levels[finest].width:
+        return None
+    a, b = conds[finest], conds[last]
+    if "unresolvable" in (a.status, b.status) or abs(a.residual) <= SIGNIFICANT * a.error:
+        return None
+    ratio = levels[last].spacing / levels[finest].spacing
+    return float(math.log(abs(a.residual) / max(abs(b.residual), 1e-300)) / math.log(ratio))
 
 
 # ------------------------------------------------------------------ refined levels
@@ -285,8 +325,10 @@ def _physics(scene: Scene) -> dict:
 
 
 def certify(directory: str | Path, factors: tuple[float, ...] = FACTORS,
-            band: float | None = None, progress: bool = True, stream=sys.stderr) -> Certificate:
-    """Refine, relax and check the stored equilibrium in ``directory`` (module docstring)."""
+            band: float | None = None, progress: bool = True, stream=sys.stderr,
+            spacing: float | None = None) -> Certificate:
+    """Refine, relax and check the stored equilibrium in ``directory`` (module docstring);
+    ``spacing`` > 1 adds the finest width on ``spacing`` times its cells."""
     from .dynamics.linear import pardiso_available
     from .io.atomic import _jsonable, write_json
     from .io.results import load_result
@@ -312,16 +354,20 @@ def certify(directory: str | Path, factors: tuple[float, ...] = FACTORS,
         return cert
     fields = 1 if scene.phases is None else 2
     pardiso = pardiso_available()
-    plans = [(f, refined_scene(scene, f, cells, box,
-                               _factorization(pardiso, fields, cells, f)))
+    plans = [(f, 1.0, refined_scene(scene, f, cells, box,
+                                    _factorization(pardiso, fields, cells, f)))
              for f in factors[1:]]  # fmt: skip
+    if spacing is not None:  # the finest width on more cells
+        f, denser = factors[-1], tuple(round(n * spacing) for n in cells)
+        plans.append((f, spacing, refined_scene(scene, f, denser, box,
+                                                _factorization(pardiso, fields, denser, f))))
     stored_steps = int(res.summary.get("steps") or res.checkpoint["step"] or 50)
     if progress and stream is not None:
         which = ("PARDISO from 50 000 unknowns" if pardiso else
                  "SuperLU (pip install 'phasefield-vesicle[pardiso]' is faster)")
         print(f"  linear solve of the refined levels: {which}", file=stream)
         total = 0.0
-        for f, sc in plans:
+        for f, _, sc in plans:
             cost = step_cost(build(sc))[0]
             total += cost * stored_steps
             print(f"  level {_factor(f)}: eps = {sc.grid.interface_width:.4g}, cells "
@@ -329,8 +375,8 @@ def certify(directory: str | Path, factors: tuple[float, ...] = FACTORS,
         print(f"  estimate: up to {total:.0f} s (at most the stored run's {stored_steps} "
               "steps per level from the warm start)", file=stream)
     source = (grid0, np.asarray(res.state(), float), widths)
-    for f, sc in plans:
-        out = directory / "refine" / f"w{f:.4f}"
+    for f, h, sc in plans:
+        out = directory / "refine" / (f"w{f:.4f}" + ("" if h == 1.0 else f"_h{h:g}"))
         t0 = time.perf_counter()
         if not _reusable(out, sc):
             setup = build(sc)
@@ -342,7 +388,7 @@ def certify(directory: str | Path, factors: tuple[float, ...] = FACTORS,
         source = (done.grid_backend(), np.asarray(done.state(), float), _widths(sc))
         levels.append(Level(f, *_eps_xi(_widths(sc)), tuple(sc.grid.cells), out,
                             check_result(out, band=None if band is None else band * f),
-                            int(summary.get("steps", 0)), time.perf_counter() - t0))
+                            int(summary.get("steps", 0)), time.perf_counter() - t0, h))
     cert.rows, cert.reasons = summarize(levels)
     write_json(directory / "refine" / "certificate.json", _jsonable(cert.to_dict()))
     return cert

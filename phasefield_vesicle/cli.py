@@ -195,11 +195,16 @@ def cmd_check(args) -> int:
                              "--snapshot")
         if args.levels < 2:
             raise UsageError(f"--levels {args.levels}: refinement needs at least 2 levels")
+        if args.spacing is not None and not 1.0 < args.spacing <= 3.0:
+            raise UsageError(f"--spacing {args.spacing:g}: allowed 1 < S <= 3 (cells of the "
+                             "finest width, times S)")
         cert = certify(args.dir, factors=level_factors(args.levels), band=args.band,
-                       progress=not args.json)
+                       progress=not args.json, spacing=args.spacing)
         print(json.dumps(_jsonable(cert.to_dict()), indent=2) if args.json else cert.table())
         return cert.exit_code
 
+    if args.spacing is not None:
+        raise UsageError("--spacing adds a level to --refine; give both")
     report = check_result(args.dir, time=args.time, snapshot=args.snapshot, band=args.band,
                           points=args.points)  # fmt: skip
     if args.json:
@@ -367,6 +372,10 @@ def parser() -> argparse.ArgumentParser:
                     help="with --refine: N levels, (eps, xi) x 2^(-i/2) for i = 0 .. N - 1 "
                     "(default 3; a neck or curvature radius below 4 eps at eps / 2 needs "
                     "more)")
+    ck.add_argument("--spacing", type=float, metavar="S",
+                    help="with --refine: one more level, the finest width on S times its "
+                    "cells (eps / h times S, e.g. 1.5): a residual that stalls at fixed "
+                    "eps / h and falls there is the grid's floor (docs/theory.md)")
     ck.add_argument("--json", action="store_true", help="the same as JSON")
     ck.set_defaults(func=cmd_check)
 

@@ -118,23 +118,13 @@ def test_a_residual_within_its_fit_errors_needs_no_order(relaxed):
     check's own significance) is at the noise floor, even where it rises (the coat's
     moment row: 4.8e-3 -> 1.83e-2 with fit errors 3.7e-2 -> 1.8e-2); the same rise
     beyond its errors does not fall and fails."""
-    import copy
-    import dataclasses
-
     from phasefield_vesicle.certify import summarize
 
     levels = list(certify(relaxed, progress=False).levels)
 
     def with_moment(residuals, errors):
-        out = []
-        for lv, r, e in zip(levels, residuals, errors, strict=True):
-            report = copy.deepcopy(lv.report)
-            for b in report.boundaries:
-                for c in b.conditions:
-                    if c.name == "moment":
-                        c.residual, c.error, c.tolerance = r, e, 3 * e + 0.03
-            out.append(dataclasses.replace(lv, report=report))
-        return {row["condition"]: row for row in summarize(out)[0]}["moment"]
+        changed = _with_residuals(levels, "moment", residuals, errors)
+        return {row["condition"]: row for row in summarize(changed)[0]}["moment"]
 
     rising = [4.8e-3, 9.0e-3, 1.83e-2]
     noise = with_moment(rising, [3.7e-2, 2.5e-2, 1.8e-2])
@@ -142,3 +132,63 @@ def test_a_residual_within_its_fit_errors_needs_no_order(relaxed):
     real = with_moment(rising, [1e-4, 1e-4, 1e-4])
     assert real["statuses"][-1] == "pass"  # it passes at the finest level, yet
     assert real["verdict"] == "FAIL" and real["order"] < 0  # it does not fall
+
+
+def _with_residuals(levels, name, residuals, errors):
+    """The levels with condition ``name``'s residuals and errors replaced (tolerance
+    3 error + 0.03, so that each passes where it is below that)."""
+    import copy
+    import dataclasses
+
+    out = []
+    for lv, r, e in zip(levels, residuals, errors, strict=True):
+        report = copy.deepcopy(lv.report)
+        for b in report.boundaries:
+            for c in b.conditions:
+                if c.name == name:
+                    c.residual, c.error, c.tolerance = r, e, 3 * e + 0.03
+        out.append(dataclasses.replace(lv, report=report))
+    return out
+
+
+def test_a_stall_that_falls_with_h_is_the_grids_floor(relaxed):
+    """A residual that stalls along the fixed-eps/h levels fails on its order; a level
+    at the finest width on 1.5x the cells where it falls at order >= 0.8 in h (beyond
+    its fit errors) shows the stall is the grid's and certifies it; one where it does
+    not fall leaves the FAIL."""
+    import dataclasses
+
+    from phasefield_vesicle.certify import summarize
+
+    levels = list(certify(relaxed, progress=False).levels)
+    denser = dataclasses.replace(levels[-1], spacing=1.5)
+    stall, errors = [2.0e-2, 2.0e-2, 2.0e-2], [1e-4] * 3
+
+    def row(levels_, residuals):
+        changed = _with_residuals(levels_, "moment", residuals, [*errors, 1e-4][:len(levels_)])
+        return {r["condition"]: r for r in summarize(changed)[0]}["moment"]
+
+    alone = row(levels, stall)
+    assert alone["verdict"] == "FAIL" and "--spacing 1.5" in alone["note"]
+    floor = row([*levels, denser], [*stall, 0.9e-2])  # (1.5)^2 = 2.25 x smaller
+    assert floor["verdict"] == "pass" and floor["order_h"] == pytest.approx(1.97, abs=0.01)
+    assert "the grid's floor" in floor["note"]
+    kept = row([*levels, denser], [*stall, 1.8e-2])  # order 0.26 in h
+    assert kept["verdict"] == "FAIL" and kept["order_h"] < 0.8
+
+
+def test_the_spacing_level_is_the_finest_width_on_more_cells(relaxed, capsys):
+    """check --refine --spacing 1.5: a fourth level at the finest width on 1.5x its
+    cells, relaxed from the finest level, kept beside the others and reused; --spacing
+    alone or out of range is a usage error."""
+    cert = certify(relaxed, progress=False, spacing=1.5)
+    finest, denser = cert.levels[-2], cert.levels[-1]
+    assert len(cert.levels) == 4 and denser.spacing == 1.5
+    assert denser.eps == finest.eps and denser.xi == finest.xi
+    assert all(abs(n - 1.5 * m) <= 1 for n, m in zip(denser.cells, finest.cells, strict=True))
+    assert denser.directory.name == "w0.5000_h1.5" and cert.verdict == "pass"
+    assert main(["check", str(relaxed), "--refine", "--spacing", "1.5"]) == 0
+    assert "h/1.5" in capsys.readouterr().out
+    assert main(["check", str(relaxed), "--spacing", "1.5"]) == 2
+    assert main(["check", str(relaxed), "--refine", "--spacing", "1"]) == 2
+    assert "allowed 1 < S <= 3" in capsys.readouterr().err

@@ -129,7 +129,8 @@ class Tolerance:
         return self.floor + c * self.width * curvature + self.fit_factor * error
 
     def describe(self) -> dict[str, Any]:
-        return {"floor": self.floor, "width": self.width, "spacing": self.spacing,
+        return {"rule": "floor + coefficient * width * curvature + fit_factor * error",
+                "floor": self.floor, "width": self.width, "spacing": self.spacing,
                 "fit_factor": self.fit_factor, "coefficients": dict(self.coefficients)}
 
 

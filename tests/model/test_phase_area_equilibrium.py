@@ -28,8 +28,9 @@ def test_a_relaxed_cap_holds_its_fraction_on_the_sharp_surface():
 
 
 def test_a_budded_domain_holds_its_fraction_on_the_sharp_surface():
-    """configs/budding.toml as shipped: a 10 % domain budded off behind a neck
-    (sigma = 6, neck about 0.25)."""
-    s = _relaxed([])
+    """configs/budding.toml at eps = 0.08, xi = 0.1, a coarser grid than shipped (the
+    suite's time): a 10 % domain budded off behind a neck (sigma = 6, neck
+    about 0.27)."""
+    s = _relaxed(["grid.interface_width=0.08", "phases.interface_width=0.1"])
     assert s["converged"] and s["neck_radius"] is not None
     assert s["fraction"] == pytest.approx(0.1, abs=1e-3)
