@@ -118,30 +118,39 @@ class Certificate:
 
     def table(self) -> str:
         """The text of ``check --refine``."""
-        lines = [f"certify {self.source}: the stored equilibrium refined at the same eps / h"]
+        lines = [f"certify {self.source}: the stored equilibrium refined at the same eps / h"
+                 + (f", and its finest width on {self.levels[-1].spacing:g} x the cells"
+                    if self.levels[-1].spacing != 1.0 else "")]
         if self.levels[0].report.not_converged is not None:
             lines.append(f"  not an equilibrium: {self.levels[0].report.not_converged}")
-        lines.append(f"  {'level':<7} {'eps':>8} {'xi':>8}  {'cells':<14} {'steps':>6} "
+        names = [_level_name(lv.factor, lv.spacing) for lv in self.levels]
+        wide = max(7, *map(len, names))
+        lines.append(f"  {'level':<{wide}} {'eps':>8} {'xi':>8}  {'cells':<14} {'steps':>6} "
                      f"{'wall':>7}  check")
-        for lv in self.levels:
+        for lv, name in zip(self.levels, names, strict=True):
             steps = "stored" if lv.steps is None else str(lv.steps)
-            name = _factor(lv.factor) + ("" if lv.spacing == 1.0 else f", h/{lv.spacing:g}")
             wall = "" if lv.steps is None else f"{lv.wall:.0f} s"
-            lines.append(f"  {name:<7} {lv.eps:>8.4g} {lv.xi:>8.4g}  "
+            lines.append(f"  {name:<{wide}} {lv.eps:>8.4g} {lv.xi:>8.4g}  "
                          f"{list(lv.cells)!s:<14} {steps:>6} {wall:>7}  "
                          f"{lv.report.verdict}")
         head = "".join(f"{_head(lv):>12}" for lv in self.levels)
-        lines.append(f"  {'condition':<11}{head}  {'order':>6}  verdict")
+        spaced = self.levels[-1].spacing != 1.0
+        lines.append(f"  {'condition':<11}{head}  {'order':>6}"
+                     + (f"  {'in h':>6}" if spaced else "") + "  verdict")
         for r in self.rows:
             if r["condition"] == "boundaries":  # counts, not residuals
                 cells = "".join(f"{int(n):>11} " for n in r["residuals"])
             else:
                 cells = "".join(f"{_cell(res, st):>12}" for res, st in
                                 zip(r["residuals"], r["statuses"], strict=True))
-            order = "-" if r["order"] is None else f"{r['order']:.2f}"
-            lines.append(f"  {r['condition']:<11}{cells}  {order:>6}  {r['verdict']}"
+            order = f"{_order(r.get('order')):>6}"
+            if spaced:
+                order += f"  {_order(r.get('order_h')):>6}"
+            lines.append(f"  {r['condition']:<11}{cells}  {order}  {r['verdict']}"
                          + (f" ({r['note']})" if r.get("note") else ""))
-        lines.append("  (u: unresolvable at that level, F: FAIL; residuals are relative)")
+        lines.append("  (u: unresolvable at that level, F: FAIL; residuals are relative"
+                     + ("; in h: the order from the finest width to h / S, where the finest"
+                        " residual lies beyond 3 fit errors" if spaced else "") + ")")
         for i, reason in enumerate(self.reasons, 1):
             lines.append(f"  unresolvable ({i}): {reason}")
         word = {"pass": "CERTIFIED", "FAIL": "FAIL", "unresolvable": "UNRESOLVABLE"}
@@ -149,8 +158,17 @@ class Certificate:
         return "\n".join(lines)
 
 
+def _order(order: float | None) -> str:
+    return "-" if order is None else f"{order:.2f}"
+
+
+def _level_name(factor: float, spacing: float) -> str:
+    return _factor(factor) + ("" if spacing == 1.0 else f", h/{spacing:g}")
+
+
 def _head(lv: Level) -> str:
-    return f"w = {lv.width:.3g}" + ("" if lv.spacing == 1.0 else f" h/{lv.spacing:g}")
+    """A residual column's head: its width, or h / S for the spacing level."""
+    return f"w = {lv.width:.3g}" if lv.spacing == 1.0 else f"h / {lv.spacing:g}"
 
 
 def _factor(f: float) -> str:
@@ -367,10 +385,10 @@ def certify(directory: str | Path, factors: tuple[float, ...] = FACTORS,
                  "SuperLU (pip install 'phasefield-vesicle[pardiso]' is faster)")
         print(f"  linear solve of the refined levels: {which}", file=stream)
         total = 0.0
-        for f, _, sc in plans:
+        for f, h, sc in plans:
             cost = step_cost(build(sc))[0]
             total += cost * stored_steps
-            print(f"  level {_factor(f)}: eps = {sc.grid.interface_width:.4g}, cells "
+            print(f"  level {_level_name(f, h)}: eps = {sc.grid.interface_width:.4g}, cells "
                   f"{list(sc.grid.cells)}, about {cost:.2f} s a step", file=stream)
         print(f"  estimate: up to {total:.0f} s (at most the stored run's {stored_steps} "
               "steps per level from the warm start)", file=stream)
