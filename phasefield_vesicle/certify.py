@@ -14,7 +14,8 @@ every residual resolvable at two or more levels falls at order >= MIN_ORDER (a r
 within SIGNIFICANT = 3 fit errors, or below SETTLED = 0.1 of its tolerance, at every
 such level is at the noise floor and needs no order);
 **FAIL** (exit 1) when a condition fails at the finest level or its residual does not
-fall; **unresolvable** (exit 4) when the finest level still cannot decide a condition.
+fall; **unresolvable** (exit 4) when the finest level still cannot decide a condition,
+or a refined run stopped short of its steady state (its residuals decide nothing).
 The refined runs are kept in ``DIR/refine/`` and reused by a later call, and the
 certificate is written to ``DIR/refine/certificate.json``.
 
@@ -96,6 +97,8 @@ class Certificate:
         """"pass" (certified), "FAIL" or "unresolvable" (module docstring)."""
         if self.levels[0].report.not_converged is not None:
             return "FAIL"
+        if any(lv.report.not_converged is not None for lv in self.levels[1:]):
+            return "unresolvable"  # a refined run short of its steady state decides nothing
         statuses = {r["verdict"] for r in self.rows}
         if "FAIL" in statuses or not self.rows:
             return "FAIL"
@@ -231,6 +234,10 @@ def summarize(levels: list[Level]) -> tuple[list[dict[str, Any]], list[str]]:
         rows.append({"condition": "boundaries", "residuals": counts, "errors": [0.0] * len(counts),
                      "tolerances": [0.0] * len(counts), "statuses": ["pass"] * len(counts),
                      "order": None, "verdict": "FAIL", "note": "; ".join(changed)})
+    for lv in levels[1:]:
+        if lv.report.not_converged is not None:
+            reasons.append(f"level {_level_name(lv.factor, lv.spacing)} (eps = {lv.eps:.4g}) "
+                           f"is not an equilibrium: {lv.report.not_converged}")
     path = [i for i, lv in enumerate(levels) if lv.spacing == 1.0]  # fixed eps / h
     for name in per_level[-1]:
         conds = [p.get(name) for p in per_level]

@@ -192,3 +192,24 @@ def test_the_spacing_level_is_the_finest_width_on_more_cells(relaxed, capsys):
     assert main(["check", str(relaxed), "--spacing", "1.5"]) == 2
     assert main(["check", str(relaxed), "--refine", "--spacing", "1"]) == 2
     assert "allowed 1 < S <= 3" in capsys.readouterr().err
+
+
+def test_a_refined_level_short_of_steady_state_decides_nothing(relaxed):
+    """A refined run that stopped above its tolerance (t_end, max_steps, a rate at its
+    round-off floor) is no equilibrium: the certificate is unresolvable and names it,
+    whatever its rows say."""
+    import copy
+    import dataclasses
+
+    from phasefield_vesicle.certify import Certificate, summarize
+
+    levels = list(certify(relaxed, progress=False).levels)
+    report = copy.deepcopy(levels[-1].report)
+    report.not_converged = "relative dissipation rate 2.30e-09 > dynamics.tolerance 1e-10"
+    levels[-1] = dataclasses.replace(levels[-1], report=report)
+    rows, reasons = summarize(levels)
+    cert = Certificate("x", levels, rows, reasons)
+    assert all(r["verdict"] == "pass" for r in rows)
+    assert cert.verdict == "unresolvable" and cert.exit_code == 4
+    assert any("level 1/2 (eps = 0.08) is not an equilibrium: relative dissipation rate 2.30e-09"
+               in r for r in reasons)
