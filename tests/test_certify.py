@@ -178,16 +178,18 @@ def test_a_stall_that_falls_with_h_is_the_grids_floor(relaxed):
 
 
 def test_the_spacing_level_is_the_finest_width_on_more_cells(relaxed, capsys):
-    """check --refine --spacing 1.5: a fourth level at the finest width on 1.5x its
+    """check --refine --spacing 1.5: one more level at the finest width on 1.5x its
     cells, relaxed from the finest level, kept beside the others and reused; --spacing
     alone or out of range is a usage error."""
-    cert = certify(relaxed, progress=False, spacing=1.5)
+    from phasefield_vesicle.certify import level_factors
+
+    cert = certify(relaxed, factors=level_factors(2), progress=False, spacing=1.5)
     finest, denser = cert.levels[-2], cert.levels[-1]
-    assert len(cert.levels) == 4 and denser.spacing == 1.5
+    assert len(cert.levels) == 3 and denser.spacing == 1.5
     assert denser.eps == finest.eps and denser.xi == finest.xi
     assert all(abs(n - 1.5 * m) <= 1 for n, m in zip(denser.cells, finest.cells, strict=True))
-    assert denser.directory.name == "w0.5000_h1.5" and cert.verdict == "pass"
-    assert main(["check", str(relaxed), "--refine", "--spacing", "1.5"]) == 0
+    assert denser.directory.name == "w0.7071_h1.5" and cert.verdict == "pass"
+    assert main(["check", str(relaxed), "--refine", "--levels", "2", "--spacing", "1.5"]) == 0
     assert "h/1.5" in capsys.readouterr().out
     assert main(["check", str(relaxed), "--spacing", "1.5"]) == 2
     assert main(["check", str(relaxed), "--refine", "--spacing", "1"]) == 2
