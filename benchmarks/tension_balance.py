@@ -22,22 +22,19 @@ from phasefield_vesicle.analysis.boundary import locate_boundaries, phase_field_
 from phasefield_vesicle.io.results import load_result
 from phasefield_vesicle.model.base import Workspace
 from phasefield_vesicle.model.composition import surface_delta
-from phasefield_vesicle.scene import build
+from phasefield_vesicle.model.constraints import PhaseAreaConstraint
 
 
 def measures(res) -> tuple[float, float]:
     """(int rho_g, int delta_eps) per unit area of phi = 0."""
-    setup = build(res.scene())
+    grid, eps = res.grid_backend(), res.scene().grid.interface_width
     state = np.asarray(res.state(), float)
-    share = setup.model.constraints[setup.model.constraint_index("phase_area")]
     whole = state.copy()
-    whole[1] = 1.0  # psi(u) = 1: the measure itself
-    fraction, share.fraction = share.fraction, 0.0
-    rho_g = share.value(Workspace(setup.grid, whole))
-    share.fraction = fraction
-    delta = surface_delta(state[0], res.scene().grid.interface_width)[0]
+    whole[1] = 1.0  # psi(u) = 1: the share of fraction 0 is the measure itself
+    rho_g = PhaseAreaConstraint(eps, 0.0).value(Workspace(grid, whole))
+    delta = surface_delta(state[0], eps)[0]
     area = res.summary["area"]
-    return rho_g / area, float((delta * setup.grid.cell_volumes).sum()) / area
+    return rho_g / area, float((delta * grid.cell_volumes).sum()) / area
 
 
 def boundary(res) -> tuple[float, float]:

@@ -121,9 +121,10 @@ class Certificate:
 
     def table(self) -> str:
         """The text of ``check --refine``."""
+        spaced = self.levels[-1].spacing != 1.0
         lines = [f"certify {self.source}: the stored equilibrium refined at the same eps / h"
                  + (f", and its finest width on {self.levels[-1].spacing:g} x the cells"
-                    if self.levels[-1].spacing != 1.0 else "")]
+                    if spaced else "")]
         if self.levels[0].report.not_converged is not None:
             lines.append(f"  not an equilibrium: {self.levels[0].report.not_converged}")
         names = [_level_name(lv.factor, lv.spacing) for lv in self.levels]
@@ -137,7 +138,6 @@ class Certificate:
                          f"{list(lv.cells)!s:<14} {steps:>6} {wall:>7}  "
                          f"{lv.report.verdict}")
         head = "".join(f"{_head(lv):>12}" for lv in self.levels)
-        spaced = self.levels[-1].spacing != 1.0
         lines.append(f"  {'condition':<11}{head}  {'order':>6}"
                      + (f"  {'in h':>6}" if spaced else "") + "  verdict")
         for r in self.rows:
@@ -292,8 +292,8 @@ def _spacing_order(levels: list[Level], conds: list, path: list[int]) -> float |
     a, b = conds[finest], conds[last]
     if "unresolvable" in (a.status, b.status) or abs(a.residual) <= SIGNIFICANT * a.error:
         return None
-    ratio = levels[last].spacing / levels[finest].spacing
-    return float(math.log(abs(a.residual) / max(abs(b.residual), 1e-300)) / math.log(ratio))
+    h = [1.0, levels[finest].spacing / levels[last].spacing]  # cell sizes, relative
+    return measured_order(h, [a.residual, max(abs(b.residual), 1e-300)])
 
 
 # ------------------------------------------------------------------ refined levels
