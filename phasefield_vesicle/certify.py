@@ -26,6 +26,14 @@ times S), relaxed from the finest level. A residual that does not fall at MIN_OR
 with w is then certified if it falls from the finest level to this one at order
 MIN_ORDER or more in h, beyond its fit errors: its stall is the grid's. The spacing
 level is then the finest level: every condition must pass there.
+
+``h_exponent`` P (``check --refine --h-exponent P``, 1 <= P <= 2) refines the cells
+faster than the widths, h proportional to w^P: eps / h grows as w^(1 - P), and the
+grid's part falls as (h / eps)^2 ~ w^(2 (P - 1)), at order 1 for P = 1.5 (the cells
+grow 2^(P d / 2) a level in d dimensions instead of 2^(d / 2)). The levels' orders then
+measure the approach to the sharp limit itself, not to the discrete model at one
+eps / h; on a scene whose multipliers are steep in the constraints (the nearly spherical
+coat, docs/theory.md) that is the refinement that converges.
 """
 
 from __future__ import annotations
@@ -76,7 +84,7 @@ class Level:
     report: JumpReport
     steps: int | None = None  # None: the stored state itself
     wall: float = 0.0
-    spacing: float = 1.0  # cells relative to the fixed-eps/h path (certify's spacing)
+    spacing: float = 1.0  # cells relative to the levels' path (certify's spacing)
 
     @property
     def width(self) -> float:
@@ -91,6 +99,7 @@ class Certificate:
     levels: list[Level]
     rows: list[dict[str, Any]] = field(default_factory=list)
     reasons: list[str] = field(default_factory=list)
+    h_exponent: float = 1.0  # h ~ w^P along the levels (1: the same eps / h)
 
     @property
     def verdict(self) -> str:
@@ -111,6 +120,7 @@ class Certificate:
     def to_dict(self) -> dict[str, Any]:
         return {
             "source": self.source, "verdict": self.verdict, "min_order": MIN_ORDER,
+            "h_exponent": self.h_exponent,
             "levels": [{"factor": lv.factor, "eps": lv.eps, "xi": lv.xi, "width": lv.width,
                         "spacing": lv.spacing, "cells": list(lv.cells),
                         "directory": str(lv.directory),
@@ -122,7 +132,9 @@ class Certificate:
     def table(self) -> str:
         """The text of ``check --refine``."""
         spaced = self.levels[-1].spacing != 1.0
-        lines = [f"certify {self.source}: the stored equilibrium refined at the same eps / h"
+        path = ("at the same eps / h" if self.h_exponent == 1.0 else
+                f"with h ~ w^{self.h_exponent:g} (eps / h grows as w^{1 - self.h_exponent:g})")
+        lines = [f"certify {self.source}: the stored equilibrium refined {path}"
                  + (f", and its finest width on {self.levels[-1].spacing:g} x the cells"
                     if spaced else "")]
         if self.levels[0].report.not_converged is not None:
@@ -221,7 +233,8 @@ def _same_boundaries(levels: list[Level]) -> tuple[list, list[str]]:
     return chosen, changed
 
 
-def summarize(levels: list[Level]) -> tuple[list[dict[str, Any]], list[str]]:
+def summarize(levels: list[Level], h_exponent: float = 1.0
+              ) -> tuple[list[dict[str, Any]], list[str]]:  # fmt: skip
     """Per condition (the boundary that continues the stored state's first one):
     residuals, statuses, order, verdict; a change in the number of boundaries between
     levels is a row of its own that fails (:func:`_same_boundaries`)."""
@@ -238,7 +251,7 @@ def summarize(levels: list[Level]) -> tuple[list[dict[str, Any]], list[str]]:
         if lv.report.not_converged is not None:
             reasons.append(f"level {_level_name(lv.factor, lv.spacing)} (eps = {lv.eps:.4g}) "
                            f"is not an equilibrium: {lv.report.not_converged}")
-    path = [i for i, lv in enumerate(levels) if lv.spacing == 1.0]  # fixed eps / h
+    path = [i for i, lv in enumerate(levels) if lv.spacing == 1.0]  # the levels' path
     for name in per_level[-1]:
         conds = [p.get(name) for p in per_level]
         if any(c is None for c in conds):
@@ -275,9 +288,10 @@ def summarize(levels: list[Level]) -> tuple[list[dict[str, Any]], list[str]]:
                            f"order {h_order:.2f} in h at the finest width: the grid's floor")
         else:
             row["verdict"], row["note"] = "FAIL", f"order below {MIN_ORDER:g}"
-            if levels[-1].spacing == 1.0:
+            if levels[-1].spacing == 1.0 and h_exponent == 1.0:
                 row["note"] += ("; --spacing 1.5 tells whether the stall is the grid's "
-                                "(eps / h is fixed along the levels)")
+                                "(eps / h is fixed along the levels), --h-exponent 1.5 "
+                                "refines past it")
         rows.append(row)
     return rows, [r for i, r in enumerate(reasons) if r and r not in reasons[:i]]
 
@@ -298,20 +312,28 @@ def _spacing_order(levels: list[Level], conds: list, path: list[int]) -> float |
 
 # ------------------------------------------------------------------ refined levels
 def refined_scene(scene: Scene, factor: float, cells: tuple[int, ...],
-                  box: tuple[float, ...], factorization: str | None = None) -> Scene:
-    """The scene at widths (eps, xi) x factor on the same box with cells / factor
-    (and the LU ``factorization``, if given: it does not change the equilibrium)."""
+                  box: tuple[float, ...], factorization: str | None = None,
+                  h_exponent: float = 1.0) -> Scene:  # fmt: skip
+    """The scene at widths (eps, xi) x factor on the same box with cells / factor^P
+    (P = ``h_exponent``; and the LU ``factorization``, if given: it does not change the
+    equilibrium)."""
     data = scene_to_dict(scene)
     if factorization is not None:
         data.setdefault("dynamics", {})["factorization"] = factorization
     grid = data.setdefault("grid", {})
     grid["interface_width"] = scene.grid.interface_width * factor
-    grid["cells"] = [max(4, round(n / factor)) for n in cells]
+    grid["cells"] = refined_cells(cells, factor, h_exponent)
     grid["box"] = list(box)
     if scene.phases is not None:
         data["phases"]["interface_width"] = scene.phases.interface_width * factor
     data.setdefault("output", {})["progress"] = True
     return scene_from_dict(data, scene.source)
+
+
+def refined_cells(cells: tuple[int, ...], factor: float, h_exponent: float = 1.0
+                  ) -> list[int]:  # fmt: skip
+    """The cells of a level at width factor ``factor``: h ~ w^P, P = ``h_exponent``."""
+    return [max(4, round(n / factor**h_exponent)) for n in cells]
 
 
 def carry_state(grid_from, state: np.ndarray, widths_from: tuple[float, ...], grid_to,
@@ -351,9 +373,10 @@ def _physics(scene: Scene) -> dict:
 
 def certify(directory: str | Path, factors: tuple[float, ...] = FACTORS,
             band: float | None = None, progress: bool = True, stream=sys.stderr,
-            spacing: float | None = None) -> Certificate:
+            spacing: float | None = None, h_exponent: float = 1.0) -> Certificate:
     """Refine, relax and check the stored equilibrium in ``directory`` (module docstring);
-    ``spacing`` > 1 adds the finest width on ``spacing`` times its cells."""
+    ``spacing`` > 1 adds the finest width on ``spacing`` times its cells; the levels'
+    cells grow as w^-P, P = ``h_exponent``."""
     from .dynamics.linear import pardiso_available
     from .io.atomic import _jsonable, write_json
     from .io.results import load_result
@@ -373,19 +396,17 @@ def certify(directory: str | Path, factors: tuple[float, ...] = FACTORS,
     cells, box = tuple(grid0.shape), tuple(float(b) for b in res.grid["box"])
     base = check_result(directory, band=band)
     levels = [Level(factors[0], *_eps_xi(widths), cells, directory, base)]
-    cert = Certificate(str(directory), levels)
+    cert = Certificate(str(directory), levels, h_exponent=h_exponent)
     if base.not_converged is not None:
-        cert.rows, cert.reasons = summarize(levels)
+        cert.rows, cert.reasons = summarize(levels, h_exponent)
         return cert
-    fields = 1 if scene.phases is None else 2
     pardiso = pardiso_available()
-    plans = [(f, 1.0, refined_scene(scene, f, cells, box,
-                                    _factorization(pardiso, fields, cells, f)))
+    plans = [(f, 1.0, _plan(scene, f, cells, box, pardiso, h_exponent))
              for f in factors[1:]]  # fmt: skip
     if spacing is not None:  # the finest width on more cells
-        f, denser = factors[-1], tuple(round(n * spacing) for n in cells)
-        plans.append((f, spacing, refined_scene(scene, f, denser, box,
-                                                _factorization(pardiso, fields, denser, f))))
+        denser = tuple(round(n * spacing) for n in cells)
+        plans.append((factors[-1], spacing,
+                      _plan(scene, factors[-1], denser, box, pardiso, h_exponent)))
     stored_steps = int(res.summary.get("steps") or res.checkpoint["step"] or 50)
     if progress and stream is not None:
         which = ("PARDISO from 50 000 unknowns" if pardiso else
@@ -401,7 +422,7 @@ def certify(directory: str | Path, factors: tuple[float, ...] = FACTORS,
               "steps per level from the warm start)", file=stream)
     source = (grid0, np.asarray(res.state(), float), widths)
     for f, h, sc in plans:
-        out = directory / "refine" / (f"w{f:.4f}" + ("" if h == 1.0 else f"_h{h:g}"))
+        out = directory / "refine" / level_directory(f, h, h_exponent)
         t0 = time.perf_counter()
         if not _reusable(out, sc):
             setup = build(sc)
@@ -414,7 +435,7 @@ def certify(directory: str | Path, factors: tuple[float, ...] = FACTORS,
         levels.append(Level(f, *_eps_xi(_widths(sc)), tuple(sc.grid.cells), out,
                             check_result(out, band=None if band is None else band * f),
                             int(summary.get("steps", 0)), time.perf_counter() - t0, h))
-    cert.rows, cert.reasons = summarize(levels)
+    cert.rows, cert.reasons = summarize(levels, h_exponent)
     write_json(directory / "refine" / "certificate.json", _jsonable(cert.to_dict()))
     return cert
 
@@ -425,12 +446,20 @@ def certify(directory: str | Path, factors: tuple[float, ...] = FACTORS,
 PARDISO_FROM = 50_000
 
 
-def _factorization(pardiso: bool, fields: int, cells: tuple[int, ...],
-                   factor: float) -> str | None:
-    """PARDISO for a refined level with PARDISO_FROM unknowns or more, if installed;
-    otherwise the scene's own choice (None)."""
-    unknowns = fields * math.prod(round(n / factor) for n in cells)
-    return "pardiso" if pardiso and unknowns >= PARDISO_FROM else None
+def level_directory(factor: float, spacing: float = 1.0, h_exponent: float = 1.0) -> str:
+    """A level's run directory under DIR/refine: w<factor>[_p<P>][_h<S>]."""
+    return (f"w{factor:.4f}" + ("" if h_exponent == 1.0 else f"_p{h_exponent:g}")
+            + ("" if spacing == 1.0 else f"_h{spacing:g}"))
+
+
+def _plan(scene: Scene, factor: float, cells: tuple[int, ...], box: tuple[float, ...],
+          pardiso: bool, h_exponent: float) -> Scene:  # fmt: skip
+    """A level's scene, factorized by PARDISO from PARDISO_FROM unknowns if installed
+    (otherwise by the scene's own choice)."""
+    fields = 1 if scene.phases is None else 2
+    unknowns = fields * math.prod(refined_cells(cells, factor, h_exponent))
+    lu = "pardiso" if pardiso and unknowns >= PARDISO_FROM else None
+    return refined_scene(scene, factor, cells, box, lu, h_exponent)
 
 
 def _eps_xi(widths: tuple[float, ...]) -> tuple[float, float]:

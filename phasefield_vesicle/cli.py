@@ -198,13 +198,18 @@ def cmd_check(args) -> int:
         if args.spacing is not None and not 1.0 < args.spacing <= 3.0:
             raise UsageError(f"--spacing {args.spacing:g}: allowed 1 < S <= 3 (cells of the "
                              "finest width, times S)")
+        if not 1.0 <= args.h_exponent <= 2.0:
+            raise UsageError(f"--h-exponent {args.h_exponent:g}: allowed 1 <= P <= 2 (the "
+                             "cells of a level grow as w^-P)")
         cert = certify(args.dir, factors=level_factors(args.levels), band=args.band,
-                       progress=not args.json, spacing=args.spacing)
+                       progress=not args.json, spacing=args.spacing,
+                       h_exponent=args.h_exponent)
         print(json.dumps(_jsonable(cert.to_dict()), indent=2) if args.json else cert.table())
         return cert.exit_code
 
-    if args.spacing is not None:
-        raise UsageError("--spacing adds a level to --refine; give both")
+    if args.spacing is not None or args.h_exponent != 1.0:
+        flag = "--spacing" if args.spacing is not None else "--h-exponent"
+        raise UsageError(f"{flag} sets the levels of --refine; give both")
     report = check_result(args.dir, time=args.time, snapshot=args.snapshot, band=args.band,
                           points=args.points)  # fmt: skip
     if args.json:
@@ -376,6 +381,11 @@ def parser() -> argparse.ArgumentParser:
                     help="with --refine: one more level, the finest width on S times its "
                     "cells (eps / h times S, e.g. 1.5): a residual that stalls at fixed "
                     "eps / h and falls there is the grid's floor (docs/theory.md)")
+    ck.add_argument("--h-exponent", type=float, default=1.0, metavar="P",
+                    help="with --refine: the levels' cells grow as w^-P, 1 <= P <= 2 "
+                    "(default 1: the same eps / h); P = 1.5 lets the grid's O((h / eps)^2) "
+                    "part fall like w, at 2.8 x the cells a level in 2D instead of 2 x "
+                    "(docs/theory.md)")
     ck.add_argument("--json", action="store_true", help="the same as JSON")
     ck.set_defaults(func=cmd_check)
 

@@ -170,6 +170,7 @@ def test_a_stall_that_falls_with_h_is_the_grids_floor(relaxed):
 
     alone = row(levels, stall)
     assert alone["verdict"] == "FAIL" and "--spacing 1.5" in alone["note"]
+    assert "--h-exponent 1.5" in alone["note"]
     floor = row([*levels, denser], [*stall, 0.9e-2])  # (1.5)^2 = 2.25 x smaller
     assert floor["verdict"] == "pass" and floor["order_h"] == pytest.approx(1.97, abs=0.01)
     assert "the grid's floor" in floor["note"]
@@ -194,6 +195,38 @@ def test_the_spacing_level_is_the_finest_width_on_more_cells(relaxed, capsys):
     assert main(["check", str(relaxed), "--spacing", "1.5"]) == 2
     assert main(["check", str(relaxed), "--refine", "--spacing", "1"]) == 2
     assert "allowed 1 < S <= 3" in capsys.readouterr().err
+
+
+def test_refined_cells_grow_as_the_width_to_the_minus_h_exponent():
+    from phasefield_vesicle.certify import refined_cells
+
+    assert refined_cells((72, 192), 0.5) == [144, 384]  # the same eps / h
+    assert refined_cells((72, 192), 0.5, 1.5) == [204, 543]  # 2^1.5: eps / h x sqrt2
+    assert refined_cells((72, 192), 0.5, 2.0) == [288, 768]
+
+
+def test_the_h_exponent_levels_refine_the_grid_faster_than_the_width(relaxed, capsys):
+    """check --refine --h-exponent 1.5: the levels' cells grow as w^-1.5, so eps / h
+    grows as w^-0.5 (the grid's (h / eps)^2 falls like w); kept under their own name;
+    out of range or without --refine a usage error."""
+    from phasefield_vesicle.certify import level_factors
+
+    cert = certify(relaxed, factors=level_factors(2), progress=False, h_exponent=1.5)
+    base, fine = cert.levels
+    assert fine.directory.name == "w0.7071_p1.5" and fine.spacing == 1.0
+    ratio = [n / m for n, m in zip(fine.cells, base.cells, strict=True)]
+    assert ratio == pytest.approx([2 ** 0.75] * 2, abs=0.02)
+    # on the same box eps / h is proportional to eps x cells: 2^(-1/2) x 2^(3/4)
+    assert fine.eps * fine.cells[1] / (base.eps * base.cells[1]) == pytest.approx(
+        2 ** 0.25, abs=0.01)
+    assert cert.verdict == "pass"
+    data = json.loads((relaxed / "refine" / "certificate.json").read_text())
+    assert data["h_exponent"] == 1.5
+    assert main(["check", str(relaxed), "--refine", "--levels", "2", "--h-exponent", "1.5"]) == 0
+    assert "h ~ w^1.5" in capsys.readouterr().out
+    assert main(["check", str(relaxed), "--h-exponent", "1.5"]) == 2
+    assert main(["check", str(relaxed), "--refine", "--h-exponent", "2.5"]) == 2
+    assert "allowed 1 <= P <= 2" in capsys.readouterr().err
 
 
 def test_a_refined_level_short_of_steady_state_decides_nothing(relaxed):
