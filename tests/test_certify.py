@@ -208,7 +208,8 @@ def test_refined_cells_grow_as_the_width_to_the_minus_h_exponent():
 def test_the_h_exponent_levels_refine_the_grid_faster_than_the_width(relaxed, capsys):
     """check --refine --h-exponent 1.5: the levels' cells grow as w^-1.5, so eps / h
     grows as w^-0.5 (the grid's (h / eps)^2 falls like w); kept under their own name;
-    out of range or without --refine a usage error."""
+    --spacing adds its level on that path; out of range or without --refine a usage
+    error."""
     from phasefield_vesicle.certify import level_factors
 
     cert = certify(relaxed, factors=level_factors(2), progress=False, h_exponent=1.5)
@@ -222,6 +223,13 @@ def test_the_h_exponent_levels_refine_the_grid_faster_than_the_width(relaxed, ca
     assert cert.verdict == "pass"
     data = json.loads((relaxed / "refine" / "certificate.json").read_text())
     assert data["h_exponent"] == 1.5
+    # --spacing composes: the finest width on 1.5 x its path's cells, the path reused
+    spaced = certify(relaxed, factors=level_factors(2), progress=False, h_exponent=1.5,
+                     spacing=1.5)
+    denser = spaced.levels[-1]
+    assert spaced.levels[1].steps == fine.steps and denser.spacing == 1.5
+    assert denser.directory.name == "w0.7071_p1.5_h1.5"
+    assert all(abs(n - 1.5 * m) <= 1 for n, m in zip(denser.cells, fine.cells, strict=True))
     assert main(["check", str(relaxed), "--refine", "--levels", "2", "--h-exponent", "1.5"]) == 0
     assert "h ~ w^1.5" in capsys.readouterr().out
     assert main(["check", str(relaxed), "--h-exponent", "1.5"]) == 2
