@@ -1,12 +1,14 @@
-"""The LU of the 'jacobian' step, SuperLU against PARDISO, on the grids of ``check
---refine`` (docs/numerics.md, "The linear solve").
+"""The factorization of the 'jacobian' step, SuperLU's and PARDISO's LU against PARDISO's
+LDL^T of the symmetric form, on the grids of ``check --refine`` (docs/numerics.md, "The
+linear solve").
 
 For each refinement level of a shipped scene (widths (eps, xi) x 2^(-i/2) at the same
 eps / h, cells as certify.py derives them) the Hessian of the initial state is assembled
-and I + tau J (tau = 10) is factorized by each backend, then solved for 5 right-hand
-sides (one RK111 step: the flow and 4 constraint gradients). Reported: assembly,
-factorization and solve times, the factors' nonzeros, and the largest relative residual
-|A x - b|_inf / (|A|_inf |x|_inf + |b|_inf).
+and I + tau J (tau = 10) is factorized by each backend (``pardiso-ldlt``: W + tau S,
+S = W J, as dynamics/linear.py does for PARDISO), then solved for 5 right-hand sides
+(one RK111 step: the flow and 4 constraint gradients). Reported: assembly, factorization
+and solve times, the factors' nonzeros, and the largest relative residual of
+(I + tau J) x = b, |A x - b|_inf / (|A|_inf |x|_inf + |b|_inf).
 
     PYTHONPATH=. python benchmarks/factorization.py [CONFIG] [LEVELS]
 
@@ -45,13 +47,19 @@ def level_rows(scene, factor: float, backends) -> list[dict]:
     a = (sparse.identity(jac.shape[0], format="csc") + TAU * jac).tocsc()
     b = np.random.default_rng(0).standard_normal((jac.shape[0], RHS))
     norm_a = spnorm(a, np.inf)
+    w = np.tile(model.grid.cell_volumes.ravel(), len(model.fields))
     rows = []
     for name in backends:
         t0 = time.perf_counter()
-        lu = factorize(a, name)
+        if name == "pardiso-ldlt":
+            s = sparse.diags(w) @ jac
+            lu = factorize(sparse.diags(w) + TAU * (s + s.T) * 0.5, "pardiso", symmetric=True)
+        else:
+            lu = factorize(a, name)
         t_fac = time.perf_counter() - t0
+        scale = w if name == "pardiso-ldlt" else np.ones_like(w)
         t0 = time.perf_counter()
-        xs = [lu.solve(b[:, i]) for i in range(RHS)]
+        xs = [lu.solve(scale * b[:, i]) for i in range(RHS)]
         t_sol = time.perf_counter() - t0
         res = max(np.max(np.abs(a @ v - b[:, i])) / (norm_a * np.max(np.abs(v))
                                                      + np.max(np.abs(b[:, i])))
@@ -70,7 +78,7 @@ def level_rows(scene, factor: float, backends) -> list[dict]:
 def main() -> None:
     config = sys.argv[1] if len(sys.argv) > 1 else "configs/gaussian_budding.toml"
     count = int(sys.argv[2]) if len(sys.argv) > 2 else 5
-    backends = ["superlu"] + (["pardiso"] if pardiso_available() else [])
+    backends = ["superlu"] + (["pardiso", "pardiso-ldlt"] if pardiso_available() else [])
     scene = load_scene(config)
     print(machine())
     rows = [r for f in level_factors(count) for r in level_rows(scene, f, backends)]

@@ -12,6 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from .analysis.jumps import JumpReport, check_phase_field, check_sharp
+from .scene import stiffness
+from .trackers.stop import is_steady
 
 
 def check_result(
@@ -68,24 +70,35 @@ def check_result(
         phase_area_multiplier=row.get("multiplier_phase_area", 0.0), band=band,
         source=str(directory), state_label=label, points=points,
     )  # fmt: skip
-    report.settings["multipliers"] = {k: row[k] for k in row if k not in ("step", "rate")}
+    report.settings["multipliers"] = {k: row[k] for k in row if k not in CONVERGENCE_KEYS}
     reason = res.summary.get("stop_reason") if step == _final_step(res) else None
     if reason is not None:
         report.settings["stop_reason"] = reason
-    report.not_converged = _not_converged(reason, row.get("rate"), scene.dynamics.tolerance)
+    report.not_converged = _not_converged(reason, row, stiffness(scene),
+                                          scene.dynamics.tolerance)
     return report
 
 
-def _not_converged(stop_reason: str | None, rate: float | None, tolerance: float) -> str | None:
+#: The figures of a series row that say how converged it is, not multipliers.
+CONVERGENCE_KEYS = ("step", "rate", "dt", "decrement")
+
+
+def _not_converged(stop_reason: str | None, row: dict, k_max: float,
+                   tolerance: float) -> str | None:
     """Why a state is not an equilibrium, or None: the run stopped at steady state, or
-    the relative dissipation rate recorded with the state is below the scene's
-    tolerance (the steady-state criterion of run.py)."""
-    if stop_reason == "steady state" or (rate is not None and rate <= tolerance):
+    the state recorded is steady by the run's criterion (trackers/stop.py: the rate, or
+    the Newton decrement of a step of at least one relaxation time, below the scene's
+    tolerance)."""
+    if stop_reason == "steady state" or is_steady(row, k_max, tolerance):
         return None
     stopped = f"; the run stopped by {stop_reason}" if stop_reason else ""
+    rate, decrement = row.get("rate"), row.get("decrement", float("nan"))
     measured = "no recorded rate" if rate is None else f"relative dissipation rate {rate:.2e}"
-    return (f"{measured} > dynamics.tolerance {tolerance:.2g}{stopped} (continue the run "
-            "to steady state)")
+    if decrement == decrement:  # it counts only after a step of dt k_max >= 1
+        measured += (f", Newton decrement {decrement:.2e} after a step of dt k_max = "
+                     f"{row.get('dt', 0.0) * k_max:.3g}")
+    return (f"{measured}: not below dynamics.tolerance {tolerance:.2g}{stopped} (continue "
+            "the run to steady state)")
 
 
 def _final_step(res) -> int | None:
@@ -114,7 +127,8 @@ def _series_row(res, step: int) -> dict[str, float]:
     if len(idx) == 0:
         raise ResultError(f"{res.path}: no recorded multipliers at step {step}")
     i = int(idx[-1])
-    keys = ["tension", "pressure", "rate"] + [k for k in s if k.startswith("multiplier_")]
+    keys = ["tension", "pressure", *CONVERGENCE_KEYS[1:]]
+    keys += [k for k in s if k.startswith("multiplier_")]
     return {"step": step, **{k: float(np.asarray(s[k])[i]) for k in keys if k in s}}
 
 

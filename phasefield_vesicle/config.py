@@ -279,7 +279,8 @@ class DynamicsSection:
     tolerance: float = key(
         1e-6,
         doc="steady state: stop when the relative dissipation rate |dE/dt| / (k_max "
-        "max(|E|, 4 pi k_max)) of the constrained flow falls below this (k_max: the "
+        "max(|E|, 4 pi k_max)) of the constrained flow, or the relative Newton decrement "
+        "of an imex step of dt k_max >= 1, stays below this for three steps (k_max: the "
         "largest bending modulus; docs/numerics.md)",
         unit="1/tau",
         low=0.0,

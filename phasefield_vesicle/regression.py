@@ -89,6 +89,7 @@ TOLERANCES: dict[str, Tolerance] = {
     "rejected_steps": Tolerance(exact=True),
     # quantities that are round-off by construction (their size, not their digits, matters)
     "rate": Tolerance(rtol=1e-3, atol=1e-12),
+    "decrement": Tolerance(rtol=1e-3, atol=1e-12),
     "residual": Tolerance(atol=1e-6),
     "constraint_drift": Tolerance(atol=1e-9),
     "multipliers.centre": Tolerance(atol=1e-7),

@@ -33,7 +33,7 @@ from .dynamics import TABLEAUX, DtController, IMEXStepper
 from .errors import ConfigError, Interrupted, RunFailed
 from .io.results import Result, ResultWriter
 from .model import Evaluation
-from .scene import Setup, build
+from .scene import Setup, build, stiffness
 from .surface_targets import SurfaceTargets
 from .trackers import (
     Events,
@@ -84,10 +84,12 @@ class Recorder:
                          multipliers=checkpoint["multipliers"], row=row)
 
     def record(self, step: int, t: float, dt: float, state: np.ndarray, ev: Evaluation,
-               rejected: int = 0, loop: dict | None = None) -> float:
+               rejected: int = 0, loop: dict | None = None,
+               decrement: float = np.nan) -> float:
         """Hand an accepted state to the trackers; ``loop`` is what a resume needs besides
-        the state (the next dt, the stepper's warm-start multipliers). Returns its rate."""
-        accepted = Step(step, t, dt, state, ev, rejected, loop or {})
+        the state (the next dt, the stepper's warm-start multipliers), ``decrement`` the
+        Newton decrement of the step that led to it. Returns its rate."""
+        accepted = Step(step, t, dt, state, ev, rejected, loop or {}, decrement=decrement)
         self.trackers.handle(accepted)
         self.last = accepted
         return accepted.rate
@@ -138,6 +140,7 @@ def make_summary(setup: Setup, last: Step, reason: str, wall: float, drift: floa
         "pressure": row["pressure"],
         "multipliers": {k[11:]: v for k, v in row.items() if k.startswith("multiplier_")},
         "rate": row["rate"],
+        "decrement": _finite_or_none(row.get("decrement", np.nan)),
         "residual": row["residual"],
         "steps": last.step,
         "t_final": last.t,
@@ -149,6 +152,10 @@ def make_summary(setup: Setup, last: Step, reason: str, wall: float, drift: floa
     summary.update(sharp)
     summary.update(substrate_summary(setup, last))
     return summary
+
+
+def _finite_or_none(value: float) -> float | None:
+    return float(value) if np.isfinite(value) else None
 
 
 def substrate_summary(setup: Setup, last: Step) -> dict:
@@ -260,7 +267,8 @@ def run(scene: Scene, out_dir: str | Path | None = None, progress: bool | None =
                                   resume=resume is not None)
         show = scene.output.progress if progress is None else progress
         rec = Recorder(setup, writer,
-                       Progress(show, scene.dynamics.t_end, scene.dynamics.tolerance))
+                       Progress(show, scene.dynamics.t_end, scene.dynamics.tolerance,
+                                k_max=stiffness(scene)))
         start = None
         if resume is not None:
             start = resume.checkpoint
@@ -450,7 +458,7 @@ def run_imex(setup: Setup, rec: Recorder, start: dict | None = None) -> tuple[st
         step += 1
         x, ev = res.state, res.evaluation
         ctrl.accepted(res.easy)
-        rec.record(step, t, dt, x, ev, ctrl.total_rejections, loop())
+        rec.record(step, t, dt, x, ev, ctrl.total_rejections, loop(), res.decrement)
     extra = {} if surface is None else surface.summary()
     return reason, {**extra, "rejected_steps": ctrl.total_rejections, "linear": linear,
                     "factorization": d.factorization if linear == "jacobian" else None,

@@ -60,6 +60,9 @@ def test_an_unconverged_state_is_not_certified(tmp_path):
     assert cert.verdict == "FAIL" and cert.exit_code == 1
     assert len(cert.levels) == 1  # nothing refined
     assert "not an equilibrium" in cert.table()
+    # two short steps: the decrement is small (d ~ dt |G|^2) but does not count yet
+    reason = cert.levels[0].report.not_converged
+    assert "Newton decrement" in reason and "after a step of dt k_max = 0.0002" in reason
 
 
 def test_levels_extend_the_factors_and_reuse_the_stored_ones(relaxed, capsys):

@@ -4,14 +4,17 @@ carries their counters, multipliers are looked up by constraint name."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
 from phasefield_vesicle.errors import RunFailed
 from phasefield_vesicle.io.results import load_result
 from phasefield_vesicle.run import Recorder, run
-from phasefield_vesicle.scene import build
+from phasefield_vesicle.scene import build, stiffness
 from phasefield_vesicle.trackers import (
+    STEADY_STEPS,
     Clock,
     Events,
     FiniteGuard,
@@ -25,6 +28,7 @@ from phasefield_vesicle.trackers import (
     Trackers,
     WallGuard,
 )
+from phasefield_vesicle.trackers.stop import convergence, is_steady
 
 
 @pytest.fixture(scope="module")
@@ -119,6 +123,26 @@ def test_stop_rules_count_steady_steps_and_name_a_topology_change(prolate):
     fresh = StopRules(prolate, clock, Events())
     assert fresh.stop_reason(prolate.dynamics.t_end, 0) == "t_end"
     assert fresh.stop_reason(0.0, prolate.dynamics.max_steps) == "max_steps"
+
+
+def test_the_newton_decrement_counts_only_after_a_step_of_one_relaxation_time(prolate):
+    """trackers/stop.py: a rate above the tolerance is steady when the decrement of a step
+    with dt k_max >= 1 is below it; a shorter step (d ~ dt |G|^2 says nothing of the slow
+    modes) or a stepper without a decrement (NaN) leaves the rate to judge."""
+    tol, k = prolate.dynamics.tolerance, stiffness(prolate)
+    row = {"rate": 1e3 * tol, "decrement": 1e-2 * tol}
+    assert convergence({**row, "dt": 2.0 / k}, k) == (1e-2 * tol, "decrement")
+    assert convergence({**row, "dt": 0.5 / k}, k) == (1e3 * tol, "rate")
+    assert convergence({**row, "decrement": math.nan, "dt": 2.0 / k}, k) == (1e3 * tol, "rate")
+    assert convergence({"rate": 1e-3 * tol, "decrement": 1e-2 * tol, "dt": 2.0 / k}, k) \
+        == (1e-3 * tol, "rate")
+    assert not is_steady({**row, "decrement": -1e3 * tol, "dt": 2.0 / k}, k, tol)
+    for dt, steady in ((2.0 / k, True), (0.5 / k, False)):
+        rules = StopRules(prolate, Clock(), Events())
+        for _ in range(STEADY_STEPS):
+            rules.handle(Step(0, 0.0, dt, np.zeros(0), rate=row["rate"],
+                              row={**row, "dt": dt}))
+        assert (rules.stop_reason(0.0, 0) == "steady state") is steady
 
 
 def test_topology_is_watched_every_step_in_the_meridian_and_at_snapshots_in_3d(

@@ -49,6 +49,9 @@ class StepResult:
     newton_iterations: int = 0
     #: the projection converged within its budget (the adaptive dt grows only then)
     easy: bool = True
+    #: the step's Newton decrement (:func:`newton_decrement`); NaN where the step is not a
+    #: linearly implicit Euler step on the Hessian
+    decrement: float = float("nan")
 
 
 class IMEXStepper:
@@ -83,6 +86,8 @@ class IMEXStepper:
         self._dirs: np.ndarray | None = None
         self._scratch: np.ndarray | None = None  # the projection's constraint gradients
         self.chord = self.linear.field_diagonal
+        #: the step is X1 - X0 = -dt (I + dt J)^-1 dL/dX(X0): its decrement is Newton's
+        self.newton = tableau.stages == 1 and not self.linear.field_diagonal
         #: iterations per stage of an easy projection: Newton converges quadratically,
         #: the chord iteration linearly (~1e-3 per iteration)
         self.easy_iterations = 8 if self.chord else 4
@@ -194,7 +199,33 @@ class IMEXStepper:
         if self.stage_multipliers is not None:
             self.multiplier_rates = (mus - self.stage_multipliers) / dt
         self.stage_multipliers = mus
-        return StepResult(True, x, ev, mu, "", its, its <= self.easy_iterations * tab.stages)
+        decrement = newton_decrement(model, ev0, x - x0, mu) if self.newton else float("nan")
+        return StepResult(True, x, ev, mu, "", its, its <= self.easy_iterations * tab.stages,
+                          decrement)
+
+
+def newton_decrement(model: Model, ev0: Evaluation, increment: np.ndarray,
+                     mu: np.ndarray) -> float:
+    r"""The energy decrease a step predicts to first order, -<dL/dX(X0), X1 - X0>_w,
+    L = E + sum_c mu_c C_c with the step's multipliers and <.,.>_w the cell-volume
+    weighted inner product of the flow.
+
+    For the linearly implicit Euler step on the Hessian J of L,
+    X1 - X0 = -tau (I + tau J)^{-1} g with g = dL/dX(X0), it is
+
+    .. math::
+        d(\tau) = \langle g, (J + I/\tau)^{-1} g \rangle_w
+                = \sum_i \frac{g_i^2}{\lambda_i + 1/\tau}
+
+    over the eigenmodes of J (on the constraints' tangent space): the Newton decrement
+    of the quadratic model regularized by 1/tau (twice the energy its minimizer gains;
+    -> G J^-1 G, twice the energy left, as tau grows). Unlike the L2 rate sum_i g_i^2
+    it weights each mode by 1/lambda_i, so the round-off noise of the stiff modes
+    (lambda ~ k eps / h^4), which floors the L2 rate on fine grids, drops out.
+    """
+    w = model.grid.cell_volumes
+    g = ev0.gradient + np.tensordot(np.asarray(mu, float), ev0.constraint_gradients, 1)
+    return float(-np.sum(w * (g * increment).sum(axis=0)))
 
 
 def lagrangian_rise(ev0: Evaluation, ev: Evaluation, mu: np.ndarray) -> float:

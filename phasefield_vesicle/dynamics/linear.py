@@ -19,6 +19,17 @@ default: serial and bit-reproducible) or Intel MKL's PARDISO through pypardiso
 (``"pardiso"``, the optional extra ``phasefield-vesicle[pardiso]``: a nested-dissection,
 multithreaded LU, several times faster on the fine grids of ``check --refine``;
 docs/numerics.md).
+
+J is the L2 Hessian W^-1 S of the discrete energy, W the cell volumes and S = d^2 L / dX^2
+symmetric. PARDISO therefore factorizes the symmetric form of the step,
+
+.. math::
+    (I + \tau J)\, x = b \iff (W + \tau S)\, x = W b,
+
+by a symmetric indefinite LDL^T (Bunch-Kaufman pivoting: the Hessian of the Lagrangian
+has a few negative directions off the constraints' tangent space), which stores half the
+factor of the LU. The symmetry of W J is tested once per run; a model whose Hessian is
+not symmetric to SYMMETRY keeps the LU.
 """
 
 from __future__ import annotations
@@ -32,6 +43,10 @@ from scipy.sparse import linalg as spla
 from ..model import Model
 
 FACTORIZATIONS = ("superlu", "pardiso")
+#: largest relative asymmetry max|S - S^T| / max|S| factorized as symmetric (the exact
+#: Hessians are symmetric to 3e-16; the Gaussian term's dropped entries below 1e-9 of
+#: its largest leave 5e-11)
+SYMMETRY = 1e-9
 
 
 class SuperLUFactor:
@@ -49,14 +64,17 @@ class SuperLUFactor:
 
 
 class PardisoFactor:
-    """MKL PARDISO's LU of a sparse matrix (pypardiso; real unsymmetric, mtype 11).
-    The factorization lives in MKL's memory and is released with this object."""
+    """MKL PARDISO's LU of a sparse matrix (pypardiso; real unsymmetric, mtype 11), or
+    with ``symmetric`` its LDL^T (real symmetric indefinite, mtype -2; PARDISO reads the
+    upper triangle). The factorization lives in MKL's memory and is released with this
+    object."""
 
-    def __init__(self, matrix: sparse.spmatrix):
+    def __init__(self, matrix: sparse.spmatrix, symmetric: bool = False):
         from pypardiso import PyPardisoSolver
 
-        self._matrix = matrix.tocsr()
-        self._solver = PyPardisoSolver(mtype=11)
+        self._matrix = sparse.triu(matrix, format="csr") if symmetric else matrix.tocsr()
+        self._matrix.sort_indices()
+        self._solver = PyPardisoSolver(mtype=-2 if symmetric else 11)
         weakref.finalize(self, self._solver.free_memory, True)
         self._solver.factorize(self._matrix)
 
@@ -79,16 +97,17 @@ def pardiso_available() -> bool:
     return True
 
 
-def factorize(matrix: sparse.spmatrix, factorization: str, ordering: str = "COLAMD"):
-    """The LU of ``matrix`` by ``factorization`` (FACTORIZATIONS); RuntimeError if it is
-    singular."""
+def factorize(matrix: sparse.spmatrix, factorization: str, ordering: str = "COLAMD",
+              symmetric: bool = False):
+    """The LU of ``matrix`` by ``factorization`` (FACTORIZATIONS; PARDISO's LDL^T if
+    ``symmetric``); RuntimeError if it is singular."""
     if factorization not in FACTORIZATIONS:
         raise ValueError(f"factorization {factorization!r}; allowed: {FACTORIZATIONS}")
     if factorization == "pardiso":
         from pypardiso.pardiso_wrapper import PyPardisoError
 
         try:
-            return PardisoFactor(matrix)
+            return PardisoFactor(matrix, symmetric)
         except PyPardisoError as err:
             raise RuntimeError(str(err)) from err
     return SuperLUFactor(matrix, ordering)
@@ -126,22 +145,39 @@ class JacobianLinear:
         # A + A^T factors one field fastest (0.3 s vs 0.7 s COLAMD) but is 4-14x slower
         # than COLAMD on the coupled (phi, u) system
         self.ordering = "MMD_AT_PLUS_A" if len(model.fields) == 1 else "COLAMD"
+        #: the cell volumes W of every unknown, and whether W J is factorized as the
+        #: symmetric S (PARDISO only; decided at the first prepare)
+        self._w = np.tile(model.grid.cell_volumes.ravel(), len(model.fields))
+        self.symmetric: bool | None = None if factorization == "pardiso" else False
+        self._sym: sparse.csr_matrix | None = None
 
     def prepare(self, state: np.ndarray, multipliers: np.ndarray) -> None:
         self._jac = self.model.hessian(state, multipliers)
         self._lu = {}
+        if self.symmetric is False:
+            return
+        s = sparse.diags(self._w) @ self._jac
+        if self.symmetric is None:
+            self.symmetric = bool(abs(s - s.T).max() <= SYMMETRY * abs(s).max())
+            if not self.symmetric:
+                return
+        self._sym = ((s + s.T) * 0.5).tocsr()
+        self._jac = sparse.diags(1.0 / self._w) @ self._sym  # the operator factorized
 
     def solver(self, tau: float):
         if tau not in self._lu:
-            n = self._jac.shape[0]
-            matrix = sparse.identity(n, format="csc") + tau * self._jac
             try:
-                self._lu[tau] = factorize(matrix, self.factorization, self.ordering)
+                if self.symmetric:
+                    matrix = sparse.diags(self._w, format="csr") + tau * self._sym
+                    self._lu[tau] = factorize(matrix, self.factorization, symmetric=True)
+                else:
+                    matrix = sparse.identity(self._jac.shape[0], format="csc") + tau * self._jac
+                    self._lu[tau] = factorize(matrix, self.factorization, self.ordering)
             except RuntimeError:  # exactly singular: the caller rejects and shrinks dt
                 return lambda b, out=None, fields=None: _into(out, np.full_like(b, np.nan))
-        lu = self._lu[tau]
+        lu, w = self._lu[tau], self._w if self.symmetric else None
         return lambda b, out=None, fields=None: _into(
-            out, lu.solve(b.reshape(-1)).reshape(b.shape))
+            out, lu.solve(b.reshape(-1) if w is None else w * b.reshape(-1)).reshape(b.shape))
 
     def apply(self, x: np.ndarray) -> np.ndarray:
         return (self._jac @ x.reshape(-1)).reshape(x.shape)

@@ -56,6 +56,8 @@ SERIES = {
     "pressure": ("k/R0^3", "volume multiplier (pressure difference inside - outside)"),
     "rate": ("1/tau", "relative dissipation rate |dE/dt| / (k_max max(|E|, 4 pi k_max))"),
     "residual": ("1", "relative residual of the equilibrium multipliers"),
+    "decrement": ("1", "relative Newton decrement of the step that led to this state "
+                  "(NaN without one)"),
     "neck": ("R0", "estimated neck radius (NaN without a neck)"),
     "rejected": ("1", "rejected steps so far"),
 }

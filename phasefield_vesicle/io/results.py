@@ -135,8 +135,10 @@ class ResultWriter:
         self.checkpoint = dict(result.checkpoint)
 
     def add_row(self, row: dict) -> None:
+        """Append a row; a column new to a resumed older result starts with NaN rows."""
+        rows = len(self.series.get("step", []))
         for k, v in row.items():
-            self.series.setdefault(k, []).append(v)
+            self.series.setdefault(k, [math.nan] * rows).append(v)
 
     def add_snapshot(self, step: int, t: float, state: np.ndarray) -> None:
         """Write the snapshot file now (atomically); the index lists it at the next flush."""

@@ -147,6 +147,8 @@ class GaussianTerm:
         adjoint, H_uu = h''(u) dE/dh, all divided by w. Entries below 1e-9 of the
         largest are dropped: the tanh tails of phi and u fill the whole box with them,
         and they tripled the LU's fill (10x its time) for no change of the Newton step.
+        They are judged in the symmetric scaling W^-1/2 S W^-1/2 (S = w H), so that w H
+        stays symmetric (the symmetric factorization of dynamics/linear.py).
         """
         v = self._parts(ws.state)
         (g, g1, g2), (_, h1, h2), c = v["G"], v["h"], self._c
@@ -170,19 +172,23 @@ class GaussianTerm:
                      + sum(dt[i] @ diag(g * w) @ d[k] for (i, k), w in phi_xy.items())
                      + sum(dt[i] @ diag(g * x[i] / s) for i in (0, 1)) @ self._axis)
         e_h = self._d_energy_dh(v)
+        cross = sparse.csr_matrix(phi_h @ diag(h1))
+        blocks = {(0, 0): sparse.csr_matrix(phi_phi), (0, 1): cross,
+                  (1, 0): cross.T.tocsr(), (1, 1): sparse.csr_matrix(diag(h2 * e_h))}
+        scaled = {key: np.abs(_symmetrically_scaled(mat, self._w)) for key, mat in blocks.items()}
+        floor = 1e-9 * max(a.max(initial=0.0) for a in scaled.values())
         inv_w = diag(1.0 / self._w)
-        blocks = {
-            (0, 0): inv_w @ phi_phi,
-            (0, 1): inv_w @ phi_h @ diag(h1),
-            (1, 0): inv_w @ diag(h1) @ phi_h.T,
-            (1, 1): diag(h2 * e_h / self._w),
-        }
-        blocks = {k: sparse.csr_matrix(mat) for k, mat in blocks.items()}
-        floor = 1e-9 * max(np.abs(mat.data).max(initial=0.0) for mat in blocks.values())
-        for mat in blocks.values():
-            mat.data[np.abs(mat.data) < floor] = 0.0
+        for key, mat in blocks.items():
+            mat.data[scaled[key] < floor] = 0.0
             mat.eliminate_zeros()
+            blocks[key] = sparse.csr_matrix(inv_w @ mat)
         return blocks
+
+
+def _symmetrically_scaled(mat: sparse.csr_matrix, w: np.ndarray) -> np.ndarray:
+    """The entries of W^-1/2 S W^-1/2 in the order of ``mat.data`` (S = ``mat``)."""
+    rows = np.repeat(np.arange(mat.shape[0]), np.diff(mat.indptr))
+    return mat.data / np.sqrt(w[rows] * w[mat.indices])
 
 
 def _pole_operator(shape: tuple[int, int], dr: float) -> sparse.csr_matrix:

@@ -38,7 +38,9 @@ class Step:
     warm-start multipliers). The figures are filled in by
     :class:`~phasefield_vesicle.trackers.measures.Measures`: ``multipliers`` (one per
     constraint, in the model's order: the checkpoint's layout), ``rate`` (the relative
-    dissipation rate) and ``row`` (the series row, by column name)."""
+    dissipation rate) and ``row`` (the series row, by column name). ``decrement`` is the
+    stepper's Newton decrement of the step that led here (dynamics/imex.py:
+    ``newton_decrement``; NaN where the stepper has none)."""
 
     step: int
     t: float
@@ -50,6 +52,7 @@ class Step:
     multipliers: np.ndarray = field(default_factory=lambda: np.zeros(0))
     rate: float = math.inf
     row: dict = field(default_factory=dict)
+    decrement: float = math.nan
 
 
 class Tracker:

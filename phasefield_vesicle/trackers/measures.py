@@ -30,6 +30,13 @@ def relative_rate(setup: Setup, ev: Evaluation) -> tuple[np.ndarray, float, floa
     return mu, dissipation / max(abs(ev.energy) / k, 4.0 * math.pi), residual
 
 
+def relative_decrement(setup: Setup, energy: float, decrement: float) -> float:
+    """The step's Newton decrement d (dynamics/imex.py: ``newton_decrement``) relative to
+    the rate's energy scale: d / max(|E|, 4 pi k_max), dimensionless (the rate's
+    1 / time times the step's time in the scene's relaxation time, trackers/stop.py)."""
+    return decrement / max(abs(energy), 4.0 * math.pi * stiffness(setup.scene))
+
+
 def free_volume(setup: Setup, state: np.ndarray, values: dict) -> dict:
     """The diffuse volume where no constraint holds it (a fixed pressure), else {}."""
     if "volume" in values:
@@ -70,6 +77,7 @@ class Measures(Tracker):
             "tension": self._tension(mus), "pressure": self._pressure(mus),
             **{f"multiplier_{k}": v for k, v in mus.items()},
             "rate": rate, "residual": residual, "rejected": step.rejected,
+            "decrement": relative_decrement(self.setup, ev.energy, step.decrement),
         }
 
     def _tension(self, mus: dict) -> float:
@@ -88,4 +96,4 @@ class Measures(Tracker):
         return load.pressure if load is not None and load.pressure is not None else 0.0
 
 
-__all__ = ["Measures", "free_volume", "relative_rate"]
+__all__ = ["Measures", "free_volume", "relative_decrement", "relative_rate"]

@@ -10,13 +10,17 @@ from typing import TextIO
 import numpy as np
 
 from .base import Clock, Step, Tracker
+from .stop import convergence
 
 
 class Progress(Tracker):
     """Watches every accepted step for one status line on stderr, rewritten in place on
     a terminal, one line every ``log_interval`` s into a file. The percentage is the
-    larger of t / t_end and the log-rate progress (never receding); the ETA extrapolates
-    what the recent records predict: the wall time for log(rate) to reach log(tolerance)
+    larger of t / t_end and the log-rate progress (never receding); "rate" is the measure
+    the tolerance judges (trackers/stop.py: ``convergence``, the L2 rate or the Newton
+    decrement, whichever is smaller; the line shows the decrement once it counts). The
+    ETA extrapolates what the recent records predict: the wall time for log(rate) to
+    reach log(tolerance)
     at its recent rate of fall, or for t to reach t_end at its recent pace, whichever
     comes first ("--" while neither falls towards its limit). The pace of t counts only
     while t / t_end leads the percentage: a relaxation whose t_end is far (10^9) ends by
@@ -28,8 +32,9 @@ class Progress(Tracker):
 
     def __init__(self, enabled: bool, t_end: float, tolerance: float,
                  stream: TextIO | None = sys.stderr, log_interval: float = 10.0,
-                 clock: Clock | None = None):
+                 clock: Clock | None = None, k_max: float = 1.0):
         self.enabled = enabled and stream is not None
+        self.k_max = k_max
         self.t_end, self.tol, self.stream = t_end, tolerance, stream
         self.terminal = self.enabled and bool(getattr(stream, "isatty", lambda: False)())
         self.interval_s = 0.5 if self.terminal else log_interval
@@ -80,7 +85,7 @@ class Progress(Tracker):
         return min(left) if left else None
 
     def update(self, step: int, t: float, energy: float, rate: float,
-               force: bool = False) -> None:
+               force: bool = False, decrement: float | None = None) -> None:
         if not self.enabled:
             return
         now = time.monotonic()
@@ -91,9 +96,11 @@ class Progress(Tracker):
         self._last = now
         left = self.eta(t)
         eta = "--" if left is None else f"{left:.0f} s"
+        measure = f"rate = {rate:.2e}" if decrement is None else \
+            f"Newton decrement = {decrement:.2e}"
         line = (
             f"  {100 * frac:5.1f}%  step {step}  t = {t:.4g}  E_diffuse = {energy:.6f}  "
-            f"rate = {rate:.2e}  elapsed {self.elapsed():.0f} s  ETA {eta}"
+            f"{measure}  elapsed {self.elapsed():.0f} s  ETA {eta}"
         )
         self.stream.write(f"\r{line}   " if self.terminal else f"{line}\n")
         self.stream.flush()
@@ -104,13 +111,21 @@ class Progress(Tracker):
             self.stream.flush()
 
     def handle(self, step: Step) -> None:
-        self.update(step.step, step.t, step.evaluation.energy, step.rate)
+        value, decrement = self._measure(step)
+        self.update(step.step, step.t, step.evaluation.energy, value, decrement=decrement)
 
     def conclude(self, last: Step, reason: str) -> str:
         """The final line, whatever the interval, and the end of the line."""
-        self.update(last.step, last.t, last.row["energy"], last.rate, force=True)
+        value, decrement = self._measure(last)
+        self.update(last.step, last.t, last.row["energy"], value, True, decrement)
         self.close()
         return reason
+
+
+    def _measure(self, step: Step) -> tuple[float, float | None]:
+        """The measure the tolerance judges, and the decrement where it is that one."""
+        value, name = convergence(step.row, self.k_max) if step.row else (step.rate, "rate")
+        return value, value if name == "decrement" else None
 
 
 __all__ = ["Progress"]

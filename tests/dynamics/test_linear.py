@@ -67,3 +67,32 @@ def test_pardiso_without_mkl_is_a_one_line_config_error(two_phase, tmp_path, mon
         run(scene, tmp_path / "out")
     assert "mine.toml: dynamics.factorization" in str(err.value)
     assert "superlu" in str(err.value) and "\n" not in str(err.value)
+
+
+def test_pardiso_factorizes_the_symmetric_form_with_half_the_factor(two_phase, monkeypatch):
+    """linear.py: with PARDISO the step solves (W + tau S) x = W b, S = W J symmetric, by
+    LDL^T: the same x as (I + tau J) x = b, with about half the nonzeros of the LU; a
+    Hessian that is not W-symmetric keeps the LU."""
+    from scipy import sparse
+
+    if not linear_module.pardiso_available():
+        pytest.skip("MKL's runtime cannot be loaded here")
+    setup = build(two_phase)
+    model, mu = setup.model, np.full(len(setup.model.constraints), 0.3)
+    lin = linear_module.JacobianLinear(model, "pardiso")
+    lin.prepare(setup.state, mu)
+    assert lin.symmetric
+    b = np.random.default_rng(2).standard_normal(setup.state.shape)
+    x = lin.solver(10.0)(b)
+    jac = model.hessian(setup.state, mu)
+    a = sparse.identity(jac.shape[0], format="csr") + 10.0 * jac
+    assert np.max(np.abs(a @ x.ravel() - b.ravel())) < 1e-9 * np.max(np.abs(b)) * abs(a).max()
+    full = linear_module.factorize(a.tocsc(), "pardiso")
+    assert lin._lu[10.0].nnz < 0.65 * full.nnz
+
+    skew = sparse.random(*jac.shape, density=1e-4, random_state=3)
+    monkeypatch.setattr(model, "hessian", lambda state, m: jac + skew)
+    lopsided = linear_module.JacobianLinear(model, "pardiso")
+    lopsided.prepare(setup.state, mu)
+    assert lopsided.symmetric is False
+    assert np.allclose(lopsided.apply(b).ravel(), (jac + skew) @ b.ravel())

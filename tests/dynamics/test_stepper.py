@@ -150,3 +150,33 @@ def test_a_constraint_correction_near_equilibrium_is_not_an_energy_rise(prolate,
     rise = res.evaluation.energy - ev1.energy
     assert rise > 1e-12 * abs(ev1.energy)  # E alone rose: the old test rejected it
     assert lagrangian_rise(ev1, res.evaluation, res.multipliers) <= 1e-12 * abs(ev1.energy)
+
+
+def test_the_newton_decrement_predicts_the_energy_a_step_gains(prolate):
+    """dynamics/imex.py: newton_decrement, against the energy the step really released.
+    A short step is a gradient step, E0 - E1 = d (1 - O(dt J)); a long one is a Newton
+    step of the (near-quadratic) energy, which gains half its decrement. The decrement
+    keeps falling (superlinearly) far below where the energy's own round-off ends."""
+    setup = build(prolate)
+    stepper = IMEXStepper(setup.model, TABLEAUX["RK111"], "jacobian")
+    x, ev, dt = setup.state, setup.model.evaluate(setup.state), 1e-4
+    steps = []  # (dt, released energy / decrement, decrement)
+    while dt < 1e3:
+        res = stepper.step(x, ev, dt)
+        assert res.ok, res.reason
+        steps.append((dt, (ev.energy - res.evaluation.energy) / res.decrement, res.decrement))
+        x, ev, dt = res.state, res.evaluation, 2 * dt
+    assert 0.75 < steps[0][1] <= 1.0
+    newton = [ratio for dt, ratio, d in steps if dt >= 1.0 and 1e-12 < d < 1e-3]
+    assert len(newton) >= 3 and all(abs(ratio - 0.5) < 0.05 for ratio in newton)
+    assert min(d for _, _, d in steps) < 1e-20 * abs(ev.energy)
+
+
+@pytest.mark.parametrize(("scheme", "linear"), [("RK111", "stabilized"),
+                                                ("RK222", "jacobian")])
+def test_only_the_implicit_euler_step_on_the_hessian_has_a_decrement(prolate, scheme,
+                                                                      linear):
+    setup = build(prolate)
+    stepper = IMEXStepper(setup.model, TABLEAUX[scheme], linear)
+    res = stepper.step(setup.state, setup.model.evaluate(setup.state), 1e-4)
+    assert res.ok and np.isnan(res.decrement)

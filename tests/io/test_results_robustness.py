@@ -62,3 +62,17 @@ def test_unwritable_result_is_a_result_error_and_keeps_the_old_file(tmp_path, mo
         w.flush(force=True)
     assert (tmp_path / "result.h5").read_bytes() == old
     assert sorted(p.name for p in tmp_path.iterdir()) == [".lock", "result.h5"]
+
+
+def test_a_column_new_to_a_resumed_result_starts_with_nan_rows(tmp_path):
+    """A result written before a column existed (``decrement``) resumes: the new column
+    gets NaN for the stored rows, so every column keeps the series' length."""
+    import math
+
+    w = ResultWriter(tmp_path, {"model": "phase-field"}, {})
+    w.add_row({"step": 0, "t": 0.0, "rate": 1.0})
+    w.add_row({"step": 1, "t": 0.1, "rate": 0.5})
+    w.add_row({"step": 2, "t": 0.2, "rate": 0.2, "decrement": 1e-3})
+    series = w.series
+    assert len(series["decrement"]) == len(series["step"]) == 3
+    assert all(math.isnan(v) for v in series["decrement"][:2]) and series["decrement"][2] == 1e-3
