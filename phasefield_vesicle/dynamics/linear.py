@@ -149,26 +149,20 @@ class JacobianLinear:
         #: symmetric S (PARDISO only; decided at the first prepare)
         self._w = np.tile(model.grid.cell_volumes.ravel(), len(model.fields))
         self.symmetric: bool | None = None if factorization == "pardiso" else False
-        self._sym: sparse.csr_matrix | None = None
 
     def prepare(self, state: np.ndarray, multipliers: np.ndarray) -> None:
         self._jac = self.model.hessian(state, multipliers)
         self._lu = {}
-        if self.symmetric is False:
-            return
-        s = sparse.diags(self._w) @ self._jac
         if self.symmetric is None:
+            s = sparse.diags(self._w) @ self._jac
             self.symmetric = bool(abs(s - s.T).max() <= SYMMETRY * abs(s).max())
-            if not self.symmetric:
-                return
-        self._sym = ((s + s.T) * 0.5).tocsr()
-        self._jac = sparse.diags(1.0 / self._w) @ self._sym  # the operator factorized
 
     def solver(self, tau: float):
         if tau not in self._lu:
             try:
-                if self.symmetric:
-                    matrix = sparse.diags(self._w, format="csr") + tau * self._sym
+                if self.symmetric:  # the upper triangle of W + tau W J
+                    upper = sparse.triu(sparse.diags(self._w) @ self._jac, format="csr")
+                    matrix = sparse.diags(self._w, format="csr") + tau * upper
                     self._lu[tau] = factorize(matrix, self.factorization, symmetric=True)
                 else:
                     matrix = sparse.identity(self._jac.shape[0], format="csc") + tau * self._jac
