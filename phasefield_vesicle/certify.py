@@ -441,8 +441,9 @@ def certify(directory: str | Path, factors: tuple[float, ...] = FACTORS,
 
 
 #: unknowns from which a refined level is factorized by PARDISO (when installed): on
-#: the two-field grids of benchmarks/results/factorization.csv it is even with SuperLU at
-#: 31 104 unknowns (0.75 s against 0.83 s) and 2.1x faster at 62 220
+#: the two-field grids of benchmarks/results/factorization.csv its LDL^T is 1.4x faster
+#: than SuperLU at 31 104 unknowns (0.28 s against 0.40 s) and 2.0x at 62 220, where
+#: the solves' overheads no longer weigh
 PARDISO_FROM = 50_000
 
 
