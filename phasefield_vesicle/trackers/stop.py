@@ -15,8 +15,8 @@ equilibrium is below ``dynamics.tolerance``:
   Each mode slower than the relaxation time (lambda_i <= 1) then has r_i <= 2 d: the
   rate criterion to a factor 2; each faster mode holds r_i / (2 lambda_i) <= d of the
   energy scale, the energy it would still release. The stiff modes' round-off noise
-  (lambda ~ eps / h^4), which floors r near 1e-9 on grids of ~10^6 cells, drops out of d
-  (docs/numerics.md, "Steady state: the rate and its scale").
+  (lambda ~ eps / h^4), which floors r on fine grids, drops out of d (docs/numerics.md,
+  "The Newton decrement").
 """
 
 from __future__ import annotations
@@ -48,10 +48,9 @@ def is_steady(row: dict, k_max: float, tolerance: float) -> bool:
 
 class StopRules(Tracker):
     """Watches every accepted step: ``steady state`` once it is steady (:func:`is_steady`)
-    for STEADY_STEPS steps in a row (the count is
-    the checkpoint's ``steady``; "after a topology change" where an event says so);
-    then ``t_end``, ``max_steps``, and ``wall_limit`` (wall-clock seconds over all
-    resumes)."""
+    for STEADY_STEPS steps in a row (the count is the checkpoint's ``steady``; "after a
+    topology change" where an event says so); then ``t_end``, ``max_steps``, and
+    ``wall_limit`` (wall-clock seconds over all resumes)."""
 
     def __init__(self, scene: Scene, clock: Clock, events: Events):
         self.dynamics, self.clock, self.events = scene.dynamics, clock, events
