@@ -145,6 +145,18 @@ def test_the_newton_decrement_counts_only_after_a_step_of_one_relaxation_time(pr
         assert (rules.stop_reason(0.0, 0) == "steady state") is steady
 
 
+def test_the_progress_line_names_the_measure_the_tolerance_judges(prolate):
+    import io
+
+    tol, k = 1e-10, stiffness(prolate)
+    for dt, shown in ((2.0 / k, "Newton decrement = 1.00e-12"), (0.5 / k, "rate = 1.00e-08")):
+        log = io.StringIO()
+        line = Progress(True, 1e9, tol, stream=log, log_interval=0.0, k_max=k)
+        row = {"rate": 1e-8, "decrement": 1e-12, "dt": dt, "energy": 1.0}
+        line.conclude(Step(3, 1.0, dt, np.zeros(0), rate=1e-8, row=row), "steady state")
+        assert shown in log.getvalue()
+
+
 def test_topology_is_watched_every_step_in_the_meridian_and_at_snapshots_in_3d(
         prolate, scene_factory):
     assert TopologyWatch(build(prolate), Events()).interval == 1

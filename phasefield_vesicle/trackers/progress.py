@@ -85,7 +85,9 @@ class Progress(Tracker):
         return min(left) if left else None
 
     def update(self, step: int, t: float, energy: float, rate: float,
-               force: bool = False, decrement: float | None = None) -> None:
+               force: bool = False, name: str = "rate") -> None:
+        """The status line; ``rate`` is the measure the tolerance judges, ``name`` its
+        name on the line."""
         if not self.enabled:
             return
         now = time.monotonic()
@@ -96,11 +98,9 @@ class Progress(Tracker):
         self._last = now
         left = self.eta(t)
         eta = "--" if left is None else f"{left:.0f} s"
-        measure = f"rate = {rate:.2e}" if decrement is None else \
-            f"Newton decrement = {decrement:.2e}"
         line = (
             f"  {100 * frac:5.1f}%  step {step}  t = {t:.4g}  E_diffuse = {energy:.6f}  "
-            f"{measure}  elapsed {self.elapsed():.0f} s  ETA {eta}"
+            f"{name} = {rate:.2e}  elapsed {self.elapsed():.0f} s  ETA {eta}"
         )
         self.stream.write(f"\r{line}   " if self.terminal else f"{line}\n")
         self.stream.flush()
@@ -111,21 +111,20 @@ class Progress(Tracker):
             self.stream.flush()
 
     def handle(self, step: Step) -> None:
-        value, decrement = self._measure(step)
-        self.update(step.step, step.t, step.evaluation.energy, value, decrement=decrement)
+        value, name = self._measure(step)
+        self.update(step.step, step.t, step.evaluation.energy, value, name=name)
 
     def conclude(self, last: Step, reason: str) -> str:
         """The final line, whatever the interval, and the end of the line."""
-        value, decrement = self._measure(last)
-        self.update(last.step, last.t, last.row["energy"], value, True, decrement)
+        value, name = self._measure(last)
+        self.update(last.step, last.t, last.row["energy"], value, True, name)
         self.close()
         return reason
 
-
-    def _measure(self, step: Step) -> tuple[float, float | None]:
-        """The measure the tolerance judges, and the decrement where it is that one."""
+    def _measure(self, step: Step) -> tuple[float, str]:
+        """The measure the tolerance judges, and its name on the line."""
         value, name = convergence(step.row, self.k_max) if step.row else (step.rate, "rate")
-        return value, value if name == "decrement" else None
+        return value, "Newton decrement" if name == "decrement" else "rate"
 
 
 __all__ = ["Progress"]
