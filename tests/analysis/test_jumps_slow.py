@@ -63,7 +63,7 @@ def test_gaussian_modulus_equilibrium_residuals_fall(runs):
 
 def test_budding_run_fails_early_and_not_at_equilibrium(runs):
     """At eps = 0.045 the relaxed bud passes every condition but the normal force, which
-    is unresolved (the bud's steep H' is extrapolated over 3 w to +-15 %); the initial
+    is unresolvable (the bud's steep H' is extrapolated over 3 w to +-15 %); the initial
     state fails decisively."""
     from .test_jumps import _budding_scene
 
@@ -72,7 +72,7 @@ def test_budding_run_fails_early_and_not_at_equilibrium(runs):
     assert summary["converged"]
     final = {c.name: c for c in check.check_result(out).boundaries[0].conditions}
     assert all(c.status == "pass" for n, c in final.items() if n != "normal")
-    assert final["normal"].status in ("pass", "unresolved")
+    assert final["normal"].status in ("pass", "unresolvable")
     early = check.check_result(out, snapshot=0)
     assert not early.passed
     assert any(c.status == "FAIL" for c in early.boundaries[0].conditions)
