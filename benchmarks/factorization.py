@@ -26,7 +26,12 @@ from scipy.sparse.linalg import norm as spnorm
 from benchmarks.common import RESULTS, machine, write_csv
 from phasefield_vesicle.certify import level_factors, refined_scene
 from phasefield_vesicle.config import load_scene
-from phasefield_vesicle.dynamics.linear import factorize, pardiso_available
+from phasefield_vesicle.dynamics.linear import (
+    factorize,
+    pardiso_available,
+    unknown_weights,
+    upper_triangle,
+)
 from phasefield_vesicle.scene import build, grid_layout
 from phasefield_vesicle.shapes import initial_meridian
 
@@ -47,13 +52,12 @@ def level_rows(scene, factor: float, backends) -> list[dict]:
     a = (sparse.identity(jac.shape[0], format="csc") + TAU * jac).tocsc()
     b = np.random.default_rng(0).standard_normal((jac.shape[0], RHS))
     norm_a = spnorm(a, np.inf)
-    w = np.tile(model.grid.cell_volumes.ravel(), len(model.fields))
+    w = unknown_weights(model)
     rows = []
     for name in backends:
         t0 = time.perf_counter()
         if name == "pardiso-ldlt":
-            s = sparse.diags(w) @ jac
-            lu = factorize(sparse.diags(w) + TAU * (s + s.T) * 0.5, "pardiso", symmetric=True)
+            lu = factorize(upper_triangle(jac, w, TAU), "pardiso", symmetric=True)
         else:
             lu = factorize(a, name)
         t_fac = time.perf_counter() - t0

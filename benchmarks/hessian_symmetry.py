@@ -19,18 +19,14 @@ import numpy as np
 from scipy import sparse
 
 from phasefield_vesicle.config import load_scene
-from phasefield_vesicle.dynamics.linear import factorize
+from phasefield_vesicle.dynamics.linear import (
+    asymmetry,
+    factorize,
+    unknown_weights,
+    upper_triangle,
+)
 from phasefield_vesicle.io.results import load_result
 from phasefield_vesicle.scene import build
-
-
-def weights(model) -> np.ndarray:
-    return np.tile(model.grid.cell_volumes.ravel(), len(model.fields))
-
-
-def asymmetry(model, state: np.ndarray, multipliers: np.ndarray) -> float:
-    s = sparse.diags(weights(model)) @ model.hessian(state, multipliers)
-    return float(abs(s - s.T).max() / abs(s).max())
 
 
 def shipped() -> None:
@@ -40,8 +36,9 @@ def shipped() -> None:
             continue
         setup = build(scene)
         mu = np.full(len(setup.model.constraints), 0.3)
+        jac = setup.model.hessian(setup.state, mu)
         print(f"{path.stem:22s} unknowns {setup.state.size:7d}  asymmetry "
-              f"{asymmetry(setup.model, setup.state, mu):.2e}", flush=True)
+              f"{asymmetry(jac, unknown_weights(setup.model)):.2e}", flush=True)
 
 
 def stored(directory: str, tau: float) -> None:
@@ -49,17 +46,16 @@ def stored(directory: str, tau: float) -> None:
     model = build(res.scene()).model
     state, mu = res.final_state, np.asarray(res.checkpoint["multipliers"], float)
     jac = model.hessian(state, mu).tocsr()
-    w = weights(model)
+    w = unknown_weights(model)
     a = sparse.identity(jac.shape[0], format="csr") + tau * jac
     b = np.random.default_rng(0).standard_normal(jac.shape[0])
-    print(f"{directory}: {jac.shape[0]} unknowns, asymmetry {asymmetry(model, state, mu):.2e}")
+    print(f"{directory}: {jac.shape[0]} unknowns, asymmetry {asymmetry(jac, w):.2e}")
     for name in ("LU", "LDL^T"):
         t0 = time.perf_counter()
         if name == "LU":
             lu = factorize(a, "pardiso")
         else:
-            lu = factorize(sparse.diags(w) + tau * (sparse.diags(w) @ jac), "pardiso",
-                           symmetric=True)
+            lu = factorize(upper_triangle(jac, w, tau), "pardiso", symmetric=True)
         t_fac = time.perf_counter() - t0
         x = lu.solve(b if name == "LU" else w * b)
         res_ = np.linalg.norm(a @ x - b) / np.linalg.norm(b)

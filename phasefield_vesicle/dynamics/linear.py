@@ -65,14 +65,14 @@ class SuperLUFactor:
 
 class PardisoFactor:
     """MKL PARDISO's LU of a sparse matrix (pypardiso; real unsymmetric, mtype 11), or
-    with ``symmetric`` its LDL^T (real symmetric indefinite, mtype -2; PARDISO reads the
-    upper triangle). The factorization lives in MKL's memory and is released with this
-    object."""
+    with ``symmetric`` the LDL^T (real symmetric indefinite, mtype -2) of the symmetric
+    matrix whose upper triangle ``matrix`` is (PARDISO reads only that). The
+    factorization lives in MKL's memory and is released with this object."""
 
     def __init__(self, matrix: sparse.spmatrix, symmetric: bool = False):
         from pypardiso import PyPardisoSolver
 
-        self._matrix = sparse.triu(matrix, format="csr") if symmetric else matrix.tocsr()
+        self._matrix = matrix.tocsr()
         self._matrix.sort_indices()
         self._solver = PyPardisoSolver(mtype=-2 if symmetric else 11)
         weakref.finalize(self, self._solver.free_memory, True)
@@ -97,10 +97,28 @@ def pardiso_available() -> bool:
     return True
 
 
+def unknown_weights(model: Model) -> np.ndarray:
+    """The cell volume W of every unknown (the fields' cells in the state's order)."""
+    return np.tile(model.grid.cell_volumes.ravel(), len(model.fields))
+
+
+def asymmetry(jac: sparse.spmatrix, w: np.ndarray) -> float:
+    """max |S - S^T| / max |S| of S = W J: whether J is the L2 Hessian of an energy."""
+    s = sparse.diags(w) @ jac
+    return float(abs(s - s.T).max() / abs(s).max())
+
+
+def upper_triangle(jac: sparse.spmatrix, w: np.ndarray, tau: float) -> sparse.csr_matrix:
+    """The upper triangle of W + tau W J, the symmetric form of I + tau J."""
+    return sparse.diags(w, format="csr") + tau * sparse.triu(sparse.diags(w) @ jac,
+                                                             format="csr")
+
+
 def factorize(matrix: sparse.spmatrix, factorization: str, ordering: str = "COLAMD",
               symmetric: bool = False):
-    """The LU of ``matrix`` by ``factorization`` (FACTORIZATIONS; PARDISO's LDL^T if
-    ``symmetric``); RuntimeError if it is singular."""
+    """The LU of ``matrix`` by ``factorization`` (FACTORIZATIONS); with ``symmetric``
+    PARDISO's LDL^T, ``matrix`` then the upper triangle (:func:`upper_triangle`);
+    RuntimeError if it is singular."""
     if factorization not in FACTORIZATIONS:
         raise ValueError(f"factorization {factorization!r}; allowed: {FACTORIZATIONS}")
     if factorization == "pardiso":
@@ -147,23 +165,21 @@ class JacobianLinear:
         self.ordering = "MMD_AT_PLUS_A" if len(model.fields) == 1 else "COLAMD"
         #: the cell volumes W of every unknown, and whether W J is factorized as the
         #: symmetric S (PARDISO only; decided at the first prepare)
-        self._w = np.tile(model.grid.cell_volumes.ravel(), len(model.fields))
+        self._w = unknown_weights(model)
         self.symmetric: bool | None = None if factorization == "pardiso" else False
 
     def prepare(self, state: np.ndarray, multipliers: np.ndarray) -> None:
         self._jac = self.model.hessian(state, multipliers)
         self._lu = {}
         if self.symmetric is None:
-            s = sparse.diags(self._w) @ self._jac
-            self.symmetric = bool(abs(s - s.T).max() <= SYMMETRY * abs(s).max())
+            self.symmetric = asymmetry(self._jac, self._w) <= SYMMETRY
 
     def solver(self, tau: float):
         if tau not in self._lu:
             try:
-                if self.symmetric:  # the upper triangle of W + tau W J
-                    upper = sparse.triu(sparse.diags(self._w) @ self._jac, format="csr")
-                    matrix = sparse.diags(self._w, format="csr") + tau * upper
-                    self._lu[tau] = factorize(matrix, self.factorization, symmetric=True)
+                if self.symmetric:
+                    self._lu[tau] = factorize(upper_triangle(self._jac, self._w, tau),
+                                              self.factorization, symmetric=True)
                 else:
                     matrix = sparse.identity(self._jac.shape[0], format="csc") + tau * self._jac
                     self._lu[tau] = factorize(matrix, self.factorization, self.ordering)
