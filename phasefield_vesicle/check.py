@@ -69,6 +69,7 @@ def check_result(
         membrane=(scene.membrane.bending_modulus, scene.membrane.spontaneous_curvature),
         phase_area_multiplier=row.get("multiplier_phase_area", 0.0), band=band,
         source=str(directory), state_label=label, points=points,
+        pressure=row.get("pressure") if scene.substrate is None else None,
     )  # fmt: skip
     report.settings["multipliers"] = {k: row[k] for k in row if k not in CONVERGENCE_KEYS}
     reason = res.summary.get("stop_reason") if step == _final_step(res) else None

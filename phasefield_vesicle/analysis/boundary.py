@@ -446,6 +446,116 @@ def one_sided_limits(
     return sides[0], sides[1]
 
 
+#: starts of the continuation, in bands from the boundary; the local fits there span
+#: +- LOCAL_WINDOW bands at these degrees; fewer than MIN_STARTS usable starts on a
+#: side (no room): the polynomial fits (:func:`one_sided_limits`) instead
+CONTINUATION_STARTS = (1.25, 1.5, 2.0, 2.5, 3.0)
+LOCAL_WINDOW = 1.0 / 3.0
+LOCAL_DEGREES = (4, 5)
+MIN_STARTS = 3
+
+
+def continued_limits(
+    m: MeridianData,
+    loc: BoundaryLocation,
+    band: float,
+    materials: tuple[tuple[float, float, float], tuple[float, float, float]],
+    tensions: tuple[float, float],
+    pressure: float,
+    starts: tuple[float, ...] = CONTINUATION_STARTS,
+) -> tuple[Side, Side]:
+    r"""One-sided limits at a boundary of a phase-field meridian by continuing each
+    side's outer solution to the boundary with the sharp shape equations.
+
+    Outside the layer the phase-field equilibrium is, to O(eps), a solution of the
+    sharp equations of its side, r' = cos psi, z' = sin psi (eq. 16),
+    psi' = -2H - sin(psi)/r (eq. 17), H' = L / (k r) (eq. 20) and L' of (eq. 19) with
+    the pressure (eq. 14), with that phase's k, C (uniform: lambda' = 0, eq. 21) and
+    tension lambda_n, and the pressure p of the state. From a start s_1 at
+    ``starts`` x ``band`` from the boundary, r, z, psi, H (the moment field of side n,
+    :func:`moment_field`) and L = k r dH/ds are read by a local least-squares
+    polynomial (an interpolation, within the data) and the equations are integrated
+    to the boundary. Extrapolating dH/dnu by a polynomial across the band is
+    ill-conditioned where H bends within a few bands (a bud's neck); the equations
+    carry every derivative through it instead.
+
+    Value: the median over starts and LOCAL_DEGREES; error: the largest distance of a
+    candidate from it. The spread measures what the continuation rests on: the
+    inner layer's tail at the nearest start, and how far the outer solution departs
+    from the sharp equations with the state's multipliers. Raises ValueError if a side
+    has fewer than MIN_STARTS starts with room (a band before the next boundary, its
+    window within the meridian, no pole between start and boundary).
+    """
+    s = np.asarray(m.s, float)
+    extents = side_extents(m, loc)
+    half = LOCAL_WINDOW * band
+    sides = []
+    for n, side in enumerate((-1, 1)):
+        fields = (m.r, m.z, m.psi, moment_field(m.H, m.kappa_tau, m.u, materials, n))
+        candidates, used = [], set()
+        for mult in starts:
+            s1 = loc.s + loc.orientation * side * mult * band
+            if mult * band + half > extents[n] - band or not s[0] <= s1 - half < s1 + half <= s[-1]:
+                continue
+            for degree in LOCAL_DEGREES:
+                start = _start_state(s, fields, s1, half, degree)
+                end = None if start is None else _continue_to(start, s1, loc, materials[n],
+                                                              tensions[n], pressure)  # fmt: skip
+                if end is not None:
+                    candidates.append(end)
+                    used.add(mult)
+        if len(used) < MIN_STARTS:
+            raise ValueError(f"continuation: {len(used)} usable starts on side {'AB'[n]} "
+                             f"(at least {MIN_STARTS}: room, and {3 * (LOCAL_DEGREES[0] + 1)} "
+                             "points in the local window)")  # fmt: skip
+        vals, errs = {"twist": 0.0}, {"twist": 0.0}
+        for q in candidates[0]:
+            v = np.array([cand[q] for cand in candidates])
+            vals[q] = float(np.median(v))
+            errs[q] = float(np.max(np.abs(v - vals[q])))
+        sides.append(Side(vals, errs))
+    return sides[0], sides[1]
+
+
+def _start_state(s: np.ndarray, fields, s1: float, half: float, degree: int):
+    """(r, z, psi, H, dH/ds) at s1 from local least-squares polynomials of r, z, psi and
+    the moment field over s1 +- half; None if a window holds too few points."""
+    local = [_window(s - s1 + half, np.asarray(y, float), 0.0, 2 * half, degree)
+             for y in fields]  # fmt: skip
+    if any(f is None for f in local):
+        return None
+    (r, _, _, _), (z, _, _, _), (psi, _, _, _), (h, dh, _, _) = (_at(f, half) for f in local)
+    return r, z, psi, h, dh
+
+
+def _continue_to(start, s1: float, loc: BoundaryLocation, material, tension: float,
+                 pressure: float) -> dict[str, float] | None:  # fmt: skip
+    """The sharp equations of one phase integrated from s1 to the boundary: r z psi H
+    kappa_tau and dH/dnu there (psi and dH/dnu seen from A to B), or None if the
+    integration fails or crosses the axis."""
+    from scipy.integrate import solve_ivp
+
+    from ..sharp import equations as eq
+
+    k, c, kg = material
+    mat = eq.Material.of(k, c, kg)
+    r, z, psi, h, dh = start
+    y0 = np.zeros(eq.NV)
+    y0[[eq.R, eq.Z, eq.PSI, eq.H, eq.L, eq.LAM]] = r, z, psi, h, k * r * dh, tension
+
+    def rhs(t, y):
+        return eq.rhs(np.array([t]), y[:, None], mat, pressure)[:, 0]
+
+    sol = solve_ivp(rhs, (s1, loc.s), y0, method="DOP853", rtol=1e-10, atol=1e-12)
+    if not sol.success or np.any(sol.y[eq.R] <= 0):
+        return None
+    yb = sol.y[:, -1]
+    return {"r": float(yb[eq.R]), "z": float(yb[eq.Z]),
+            "psi": float(_oriented("psi", np.array(yb[eq.PSI]), loc.orientation)),
+            "H": float(yb[eq.H]), "kappa_tau": -math.sin(yb[eq.PSI]) / yb[eq.R],
+            "dH": loc.orientation * float(yb[eq.L]) / (k * yb[eq.R])}  # fmt: skip
+
+
 def moment_field(H, kappa_tau, u, materials, side: int) -> np.ndarray:
     """H seen by side ``side`` (0 = A, 1 = B) with the diffuse interpolation removed:
 

@@ -165,7 +165,8 @@ class Condition:
     def status(self) -> str:
         """"unresolvable" if the boundary is not resolved (a reason is set), else "FAIL"
         if |residual| > tolerance (beyond even the fits' error), else "unresolvable" if
-        the tolerance exceeds MAX_TOLERANCE (the fits cannot decide), else "pass"."""
+        the tolerance exceeds MAX_TOLERANCE (the one-sided limits cannot decide), else
+        "pass"."""
         if self.reason is not None:
             return "unresolvable"
         if abs(self.residual) > self.tolerance:
@@ -178,7 +179,7 @@ class Condition:
             return self.reason
         if self.status == "unresolvable":
             return (f"{self.name}: fit error {self.error:.2g} allows a tolerance "
-                    f"{self.tolerance:.2g} > {MAX_TOLERANCE:g}, the one-sided fits cannot "
+                    f"{self.tolerance:.2g} > {MAX_TOLERANCE:g}, the one-sided limits cannot "
                     "decide it (check --refine decides it on finer grids)")
         return None
 
@@ -542,14 +543,20 @@ def check_meridian(
     exact: bool = False,
     cuts: tuple[float, ...] = CUTS,
     resolution: Resolution | None = None,
+    pressure: float | None = None,
 ) -> list[BoundaryReport]:
     """The conditions at every phase boundary of a meridian (``MeridianData``), or, if
     it has none, at ``cuts`` (fractions of its length) with one material and sigma = 0.
 
     ``exact``: a sharp meridian's boundary values are read at its duplicated node (no
     fit); cuts are always fitted (band ``band``, 0 for a sharp meridian). With
-    ``resolution`` (phase-field states) a boundary the state cannot resolve (:class:
-    `Resolution`) is marked unresolvable with the reason.
+    ``pressure`` (phase-field states free of external forces near the boundary) the
+    one-sided limits of a phase boundary are those of each side's outer solution
+    continued by the sharp equations (:func:`~.boundary.continued_limits`, with the
+    phases' tensions and this pressure), else, and where a side has no room for it,
+    the polynomial fits (:func:`~.boundary.one_sided_limits`). With ``resolution``
+    (phase-field states) a boundary the state cannot resolve (:class:`Resolution`)
+    is marked unresolvable with the reason.
     """
     from .boundary import BoundaryLocation, locate_boundaries, one_sided_limits, sharp_limits
 
@@ -563,13 +570,18 @@ def check_meridian(
                 for f in cuts]  # fmt: skip
         mat_a, sigma = mat_b, 0.0
     for loc in locs:
+        method = "fits"
         try:
             if exact and kind == "boundary":
-                a, b = sharp_limits(m, loc, ks)
+                (a, b), method = sharp_limits(m, loc, ks), "exact"
             else:
                 mats = None if m.u is None else tuple((q.k, q.C, q.kG) for q in (mat_a, mat_b))
-                a, b = one_sided_limits(m, loc, band, k=ks if m.L is not None else None,
-                                        materials=mats)  # fmt: skip
+                a = None
+                if mats is not None and pressure is not None and kind == "boundary":
+                    a, b, method = _continued(m, loc, band, mats, mat_a, mat_b, pressure)
+                if a is None:
+                    a, b = one_sided_limits(m, loc, band, k=ks if m.L is not None else None,
+                                            materials=mats)  # fmt: skip
         except ValueError as err:  # a phase too small to fit beyond the band
             why = _unresolved(m, loc, None, None, resolution) if resolution else []
             reports.append(BoundaryReport(kind, {"s": float(loc.s), "band": float(band)}, [],
@@ -579,12 +591,25 @@ def check_meridian(
         # inside the layer: there psi carries the inner layer's O(xi [kappa_nu]) turn
         extra = {}
         conds = evaluate_conditions(a, b, mat_a, mat_b, sigma, tolerance, extra)
-        report = BoundaryReport(kind, _location(m, loc, band), conds, conds[0].inputs)
+        report = BoundaryReport(kind, {**_location(m, loc, band), "limits": method}, conds,
+                                conds[0].inputs)  # fmt: skip
         if resolution is not None and kind == "boundary":
             for reason in _unresolved(m, loc, a.values, b.values, resolution):
                 report.mark_unresolvable(reason)
         reports.append(report)
     return reports
+
+
+def _continued(m, loc, band, mats, mat_a, mat_b, pressure):
+    """(side A, side B, "continuation") by :func:`~.boundary.continued_limits`, or
+    (None, None, "fits") where a side has no room for its starts."""
+    from .boundary import continued_limits
+
+    try:
+        return (*continued_limits(m, loc, band, mats, (mat_a.tension, mat_b.tension),
+                                  pressure), "continuation")  # fmt: skip
+    except ValueError:
+        return None, None, "fits"
 
 
 def _location(m, loc, band: float) -> dict[str, Any]:
@@ -665,13 +690,16 @@ def check_phase_field(
     source: str = "phase field",
     state_label: str = "final",
     points: int = 24,
+    pressure: float | None = None,
 ) -> JumpReport:
     """Check a phase-field state (phi[, u]) on the cylindrical grid or in 3D.
 
     ``phases``: the scene's [phases] section (None for one phase, then ``membrane`` =
     (k, C)); multipliers as in summary.json (``tension``, ``multipliers.phase_area``).
     ``band`` defaults to BAND_WIDTHS * max(eps, xi) (0 for one phase: cuts of a smooth
-    membrane need no band).
+    membrane need no band). ``pressure`` (the state's p; None where external forces act,
+    adhesion): the axisymmetric one-sided limits are continued by the sharp equations
+    (:func:`check_meridian`).
     """
     state = np.asarray(state, float)
     h = float(np.max(grid.spacing))
@@ -703,7 +731,8 @@ def check_phase_field(
 
         m = phase_field_meridian(grid, state[0], state[1] if phases is not None else None)
         resolution = Resolution(eps, w, band, 2)
-        bounds = check_meridian(m, mat_a, mat_b, sigma, tol, band, resolution=resolution)
+        bounds = check_meridian(m, mat_a, mat_b, sigma, tol, band, resolution=resolution,
+                                pressure=pressure if phases is not None else None)
         if phases is not None and not bounds:
             notes.append("no phase boundary (u = 0) on the phi = 0 meridian")
         report = JumpReport(source, "phase-field", "axisymmetric", state_label, bounds,

@@ -114,6 +114,61 @@ def test_one_sided_fits_bound_their_extrapolation_error(sharp_solutions, band):
     assert np.sum(ratios > 3) <= 1 and ratios.max() < 5, np.sort(ratios)[-4:]
 
 
+@pytest.mark.parametrize("band", [0.2, 0.3])
+def test_continued_limits_reproduce_the_sharp_boundary_values(sharp_solutions, band):
+    """A sharp meridian (u = +-1 by phase, no stored L) continued from outside a band by
+    the shape equations with its own tensions and pressure: the boundary values of the
+    BVP to 1e-6, within 3 estimated errors (and the BVP's residual); the slope dH/dnu
+    too, which the polynomial fits extrapolate worst."""
+    for name, (_, _, _, k, c, g) in SHARP_CASES.items():
+        sol = sharp_solutions[name]
+        exact_m = bd.sharp_meridian(sol.s, sol.r, sol.z, sol.psi, sol.H, sol.L, sol.lam,
+                                    sol.phase)  # fmt: skip
+        loc = bd.locate_boundaries(exact_m)[0]
+        exact = bd.sharp_limits(exact_m, loc, k)
+        data = bd.sharp_meridian(sol.s, sol.r, sol.z, sol.psi, sol.H)
+        data.u = np.where(sol.phase == 0, 1.0, -1.0)
+        with np.errstate(invalid="ignore"):  # kappa_tau is 0 / 0 at the poles
+            continued = bd.continued_limits(data, loc, band, _materials(k, c, g),
+                                            tuple(sol.tension), sol.pressure)  # fmt: skip
+        for ex, co in zip(exact, continued, strict=True):
+            for q in ("r", "z", "psi", "H", "kappa_tau", "dH"):
+                miss = abs(co[q] - ex[q])
+                floor = max(sol.residual, 1e-8)  # the BVP's own accuracy
+                assert miss < 1e-6 and miss <= 3 * co.error(q) + floor, (name, q, miss)
+
+
+def test_continued_limits_fail_the_wrong_line_tension(sharp_solutions):
+    """The check on continued limits (u = +-1 on a sharp meridian): passes with the
+    solution's sigma, and fails both force balances with sigma 10 % off."""
+    sol = sharp_solutions["sigma>0, one material"]
+    data = bd.sharp_meridian(sol.s, sol.r, sol.z, sol.psi, sol.H)
+    data.u = np.where(sol.phase == 0, 1.0, -1.0)
+    mats = [jumps.PhaseMaterial(1.0, 0.0, 0.0, t) for t in sol.tension]
+    tol = jumps.phase_field_tolerance(0.05, 0.05, 0.02)
+    by = {}
+    for sigma in (2.0, 2.2):
+        with np.errstate(invalid="ignore"):
+            (b,) = jumps.check_meridian(data, *mats, sigma, tol, 0.2, pressure=sol.pressure)
+        assert b.location["limits"] == "continuation"
+        by[sigma] = {c.name: c.status for c in b.conditions}
+    assert set(by[2.0].values()) == {"pass"}
+    assert by[2.2]["conormal"] == by[2.2]["normal"] == "FAIL"
+    assert by[2.2]["moment"] == by[2.2]["tangent"] == "pass"
+
+
+def test_continuation_needs_room_and_points():
+    """Too few points in the local windows: ValueError, which the check answers with
+    the polynomial fits."""
+    sol = solve_two_phase(0.9, 0.3, 2.0)
+    data = bd.sharp_meridian(sol.s[::8], sol.r[::8], sol.z[::8], sol.psi[::8], sol.H[::8])
+    data.u = np.where(sol.phase[::8] == 0, 1.0, -1.0)
+    loc = bd.locate_boundaries(data)[0]
+    with pytest.raises(ValueError, match="usable starts"), np.errstate(invalid="ignore"):
+        bd.continued_limits(data, loc, 0.1, ((1.0, 0.0, 0.0),) * 2, tuple(sol.tension),
+                            sol.pressure)  # fmt: skip
+
+
 def test_fit_of_a_polynomial_is_exact_and_slopes_are_oriented():
     x = np.linspace(-2, 2, 801)
     y = np.where(x < 0, 1 + 2 * x - x**3, -1 + 0.5 * x + x**2)
@@ -257,14 +312,19 @@ def early_budding(tmp_path_factory):
 
 
 def test_early_snapshot_of_a_budding_run_fails(early_budding):
-    """The initial cap on a prolate has a smooth H' across the boundary: the normal force
-    balance [F_n] = sigma kappa_tau fails decisively (residual well above tolerance)."""
+    """The initial cap on a prolate is no equilibrium: the force balance fails beyond
+    its tolerance (conormal, eq. 53, and both forms of eq. 54), and no force row
+    passes; its outer solution is no solution of the sharp equations, so the continued
+    limits spread and the normal force is undecided rather than passed."""
     report = check.check_result(early_budding, snapshot=0)
     assert not report.passed and report.verdict == "FAIL" and report.exit_code == 1
     assert report.not_converged is not None and "dissipation rate" in report.not_converged
+    assert report.boundaries[0].location["limits"] == "continuation"
     by = {c.name: c for c in report.boundaries[0].conditions}
-    assert by["normal"].status == "FAIL"
-    assert abs(by["normal"].residual) > 1.0
+    for name in ("conormal", "we_A", "we_B"):
+        assert by[name].status == "FAIL"
+        assert abs(by[name].residual) > by[name].tolerance > 0.3
+    assert by["normal"].status != "pass"
     assert report.settings["multipliers"]["tension"] != 0.0
 
 
