@@ -447,10 +447,12 @@ def one_sided_limits(
 
 
 #: starts of the continuation, in bands from the boundary; the local fits there span
-#: +- LOCAL_WINDOW bands at these degrees; fewer than MIN_STARTS usable starts on a
-#: side (no room): the polynomial fits (:func:`one_sided_limits`) instead
+#: +- LOCAL_WINDOW bands, or LOCAL_NODES meridian nodes where that is wider, at these
+#: degrees, and stay 0.9 band from the boundary; fewer than MIN_STARTS usable starts
+#: on a side: the polynomial fits (:func:`one_sided_limits`) instead
 CONTINUATION_STARTS = (1.25, 1.5, 2.0, 2.5, 3.0)
 LOCAL_WINDOW = 1.0 / 3.0
+LOCAL_NODES = 20
 LOCAL_DEGREES = (4, 5)
 MIN_STARTS = 3
 
@@ -483,19 +485,22 @@ def continued_limits(
     candidate from it. The spread measures what the continuation rests on: the
     inner layer's tail at the nearest start, and how far the outer solution departs
     from the sharp equations with the state's multipliers. Raises ValueError if a side
-    has fewer than MIN_STARTS starts with room (a band before the next boundary, its
-    window within the meridian, no pole between start and boundary).
+    has fewer than MIN_STARTS usable starts: the local window 0.9 band from the
+    boundary and a band before the next one (or its mirror image through a pole),
+    within the meridian, holding 3 (degree + 1) points, and no pole between start and
+    boundary.
     """
     s = np.asarray(m.s, float)
     extents = side_extents(m, loc)
-    half = LOCAL_WINDOW * band
+    half = max(LOCAL_WINDOW * band, 0.5 * LOCAL_NODES * float(np.median(np.diff(s))))
     sides = []
     for n, side in enumerate((-1, 1)):
         fields = (m.r, m.z, m.psi, moment_field(m.H, m.kappa_tau, m.u, materials, n))
         candidates, used = [], set()
         for mult in starts:
             s1 = loc.s + loc.orientation * side * mult * band
-            if mult * band + half > extents[n] - band or not s[0] <= s1 - half < s1 + half <= s[-1]:
+            room = mult * band - half >= 0.9 * band and mult * band + half <= extents[n] - band
+            if not room or not s[0] <= s1 - half < s1 + half <= s[-1]:
                 continue
             for degree in LOCAL_DEGREES:
                 start = _start_state(s, fields, s1, half, degree)
