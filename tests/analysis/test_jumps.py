@@ -225,7 +225,9 @@ def test_residuals_do_not_depend_on_which_pole_phase_a_surrounds(sharp_solutions
         if a.name != "tangent":  # psi itself is mirrored (psi_AB -> -psi_AB)
             assert b.side_a == pytest.approx(a.side_a, rel=1e-9, abs=1e-12), a.name
             assert b.side_b == pytest.approx(a.side_b, rel=1e-9, abs=1e-12), a.name
-    # phase-field fits: the field mirrored in z gives the same residuals
+    # phase field, fitted (no pressure given) and continued (band 0.3: the default
+    # 3 x 0.15 leaves no room for three starts here): the field mirrored in z gives the
+    # same residuals
     grid = CylindricalBackend((32, 92), (1.6, 4.6))
     state = _sharp_field(sol, grid, 0.15, 0.15)
     phases = load_scene(builtin_config("sharp_two-phase"),
@@ -233,12 +235,18 @@ def test_residuals_do_not_depend_on_which_pole_phase_a_surrounds(sharp_solutions
                          "phases.bending_modulus=[1.5, 1.0]",
                          "phases.spontaneous_curvature=[0.5, 0.0]"]).phases  # fmt: skip
     kw = dict(eps=0.15, tension=-1.46, phases=phases, phase_area_multiplier=-0.12)
-    r_up = jumps.check_phase_field(grid, state, **kw)
-    r_down = jumps.check_phase_field(grid, state[:, :, ::-1], **kw)
-    for a, b in zip(r_up.boundaries[0].conditions, r_down.boundaries[0].conditions,
-                    strict=True):  # fmt: skip
-        sign = -1.0 if a.name == "tangent" else 1.0  # a signed angle, mirrored
-        assert b.residual == pytest.approx(sign * a.residual, abs=1e-6), a.name
+    lam_a, lam_b = sol.tension
+    continued = dict(kw, tension=lam_b, phase_area_multiplier=lam_a - lam_b,
+                     pressure=sol.pressure, band=0.3)  # fmt: skip
+    for args, limits in ((kw, "fits"), (continued, "continuation")):
+        r_up = jumps.check_phase_field(grid, state, **args)
+        r_down = jumps.check_phase_field(grid, state[:, :, ::-1], **args)
+        assert r_up.boundaries[0].location["limits"] == limits
+        assert r_down.boundaries[0].location["limits"] == limits
+        for a, b in zip(r_up.boundaries[0].conditions, r_down.boundaries[0].conditions,
+                        strict=True):  # fmt: skip
+            sign = -1.0 if a.name == "tangent" else 1.0  # a signed angle, mirrored
+            assert b.residual == pytest.approx(sign * a.residual, abs=1e-6), a.name
 
 
 def test_3d_residuals_match_the_cylindrical_ones(sharp_solutions):
