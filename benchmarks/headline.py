@@ -327,12 +327,14 @@ def main() -> None:
         return
     quick = "--quick" in sys.argv
     out = {"machine": machine(), "threads": 1, "tolerance": TOL}
-    # the grids the README's figures were measured on (the shipped scenes now derive
-    # theirs from eps: 72 x 192 and 72 x 216)
+    # the grids and widths the README's figures were measured on (the shipped scenes now
+    # derive their grids from eps, and budding.toml ships eps = 0.0424 since 2026-12-24)
     prolate = config("default.toml", membrane={"reduced_volume": 0.8},
                      grid={"cells": [64, 176]})
     prolate["scene"]["name"] = "prolate-v0.8"
-    budding = config("budding.toml", grid={"cells": [72, 220], "box": [1.6, 4.888888889]})
+    budding = config("budding.toml", grid={"cells": [72, 220], "box": [1.6, 4.888888889],
+                                           "interface_width": 0.06})
+    budding["phases"]["interface_width"] = 0.08
     if quick:
         prolate["grid"].update(cells=[40, 110], interface_width=0.12)
         budding["grid"].update(cells=[36, 110], interface_width=0.12)
