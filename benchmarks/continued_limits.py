@@ -32,11 +32,6 @@ from phasefield_vesicle.sharp.scene import load_result as load_sharp  # noqa: E4
 QUANTITIES = ("psi", "H", "dH")
 
 
-def _materials(ph):
-    return tuple((float(ph.bending_modulus[i]), float(ph.spontaneous_curvature[i]),
-                  float(ph.gaussian_modulus[i])) for i in (0, 1))  # fmt: skip
-
-
 def sharp_values(directory: str):
     """(side A, side B) of the sharp solver's stored boundary node, and the materials."""
     res = load_result(directory)
@@ -44,7 +39,7 @@ def sharp_values(directory: str):
     m = bd.sharp_meridian(mer["s"], mer["r"], mer["z"], mer["psi"], mer["H"], mer["L"],
                           mer["lam"], np.asarray(mer["phase"]))  # fmt: skip
     loc = bd.locate_boundaries(m)[0]
-    mats = _materials(res.scene().phases)
+    mats = jumps.phase_materials(res.scene().phases)
     a, b = bd.sharp_limits(m, loc, (mats[0][0], mats[1][0]))
     lam = np.asarray(mer["lam"], float)
     ph = np.asarray(mer["phase"])
@@ -66,7 +61,7 @@ def level_values(directory: str):
     tensions = tuple(report.settings["tensions"])
     pressure = report.settings["multipliers"]["pressure"]
     band = jumps.BAND_WIDTHS * w
-    mats = _materials(ph)
+    mats = jumps.phase_materials(ph)
     fitted = bd.one_sided_limits(m, loc, band, materials=mats)
     continued = bd.continued_limits(m, loc, band, mats, tensions, pressure)
     return w, fitted, continued, tensions

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .analysis.jumps import JumpReport, check_phase_field, check_sharp
+from .analysis.jumps import JumpReport, check_phase_field, check_sharp, phase_materials
 from .scene import stiffness
 from .trackers.stop import is_steady
 
@@ -159,10 +159,8 @@ def _check_sharp_result(directory, res, time, snapshot, band) -> JumpReport:
         mer, label = pts[snapshot % n], f"continuation point {snapshot % n}"
     fig = mer["figures"]
     if case == "two-phase":
-        ph = scene.phases
-        mats = tuple((float(ph.bending_modulus[i]), float(ph.spontaneous_curvature[i]),
-                      float(ph.gaussian_modulus[i])) for i in (0, 1))  # fmt: skip
-        sigma = float(fig.get("line_tension", ph.line_tension))
+        mats = phase_materials(scene.phases)
+        sigma = float(fig.get("line_tension", scene.phases.line_tension))
     else:
         m = scene.membrane
         mats = ((m.bending_modulus, m.spontaneous_curvature, 0.0),) * 2

@@ -134,6 +134,12 @@ class Tolerance:
                 "fit_factor": self.fit_factor, "coefficients": dict(self.coefficients)}
 
 
+def phase_materials(phases) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """((k, C, kG) of phase A, of phase B) from a scene's [phases] section."""
+    return tuple((float(phases.bending_modulus[i]), float(phases.spontaneous_curvature[i]),
+                  float(phases.gaussian_modulus[i])) for i in (0, 1))  # fmt: skip
+
+
 def sharp_tolerance() -> Tolerance:
     return Tolerance(floor=1e-6)
 
@@ -705,11 +711,9 @@ def check_phase_field(
     h = float(np.max(grid.spacing))
     if phases is not None:
         xi = float(phases.interface_width)
-        k, c, g = (tuple(map(float, v)) for v in (phases.bending_modulus,
-                   phases.spontaneous_curvature, phases.gaussian_modulus))  # fmt: skip
         lam = summary_tensions(tension, phase_area_multiplier)
-        mat_a = PhaseMaterial(k[0], c[0], g[0], lam[0])
-        mat_b = PhaseMaterial(k[1], c[1], g[1], lam[1])
+        mat_a, mat_b = (PhaseMaterial(*m, t) for m, t in zip(phase_materials(phases), lam,
+                                                             strict=True))  # fmt: skip
         sigma = float(phases.line_tension)
     else:
         xi = 0.0
