@@ -19,6 +19,18 @@ or a refined run stopped short of its steady state (its residuals decide nothing
 The refined runs are kept in ``DIR/refine/`` and reused by a later call, and the
 certificate is written to ``DIR/refine/certificate.json``.
 
+For an axisymmetric two-phase scene the sharp solver's solution of the same scene
+(``DIR/refine/sharp``, solved once) is the independent truth: per level and condition,
+:func:`~.analysis.jumps.distance_bound` bounds |r| by the distance of the one-sided
+values and tensions from the sharp ones (exactly, not to first order), and the bound's
+order is measured like the residual's. A residual that does not fall at MIN_ORDER is
+certified if its bound does: then it is O(w^p) with p the bound's order. This decides
+a row that balances terms converging at different orders, whose sum falls slowly or
+changes sign before it reaches its asymptotic order (budding's conormal row: each of
+its terms approaches the sharp value at order >= 1, the row at 0.61 over the levels
+this machine holds; docs/theory.md). A state that approaches another equilibrium than
+the sharp one keeps a bound that does not fall, and its FAIL.
+
 At fixed eps / h a residual holds an O((h / eps)^2) part of the discrete profile that
 does not fall with w: it stalls once the O(w) part is below it. ``spacing`` (``check
 --refine --spacing S``) adds one level, the finest width on S times the cells (eps / h
@@ -47,7 +59,7 @@ from typing import Any
 
 import numpy as np
 
-from .analysis.jumps import EXIT_CODES, JumpReport
+from .analysis.jumps import EXIT_CODES, JumpReport, distance_bound
 from .check import check_result
 from .config import Scene, scene_from_dict, scene_to_dict
 from .errors import ResultError
@@ -100,6 +112,7 @@ class Certificate:
     rows: list[dict[str, Any]] = field(default_factory=list)
     reasons: list[str] = field(default_factory=list)
     h_exponent: float = 1.0  # h ~ w^P along the levels (1: the same eps / h)
+    sharp: str = "not sought"  # the sharp solution the distance bounds are taken from
 
     @property
     def verdict(self) -> str:
@@ -120,7 +133,7 @@ class Certificate:
     def to_dict(self) -> dict[str, Any]:
         return {
             "source": self.source, "verdict": self.verdict, "min_order": MIN_ORDER,
-            "h_exponent": self.h_exponent,
+            "h_exponent": self.h_exponent, "sharp": self.sharp,
             "levels": [{"factor": lv.factor, "eps": lv.eps, "xi": lv.xi, "width": lv.width,
                         "spacing": lv.spacing, "cells": list(lv.cells),
                         "directory": str(lv.directory),
@@ -150,8 +163,10 @@ class Certificate:
                          f"{list(lv.cells)!s:<14} {steps:>6} {wall:>7}  "
                          f"{lv.report.verdict}")
         head = "".join(f"{_head(lv):>12}" for lv in self.levels)
+        against = any("order_sharp" in r for r in self.rows)
         lines.append(f"  {'condition':<11}{head}  {'order':>6}"
-                     + (f"  {'in h':>6}" if spaced else "") + "  verdict")
+                     + (f"  {'in h':>6}" if spaced else "")
+                     + (f"  {'bound':>6}" if against else "") + "  verdict")
         for r in self.rows:
             if r["condition"] == "boundaries":  # counts, not residuals
                 cells = "".join(f"{int(n):>11} " for n in r["residuals"])
@@ -161,11 +176,16 @@ class Certificate:
             order = f"{_order(r.get('order')):>6}"
             if spaced:
                 order += f"  {_order(r.get('order_h')):>6}"
+            if against:
+                order += f"  {_order(r.get('order_sharp')):>6}"
             lines.append(f"  {r['condition']:<11}{cells}  {order}  {r['verdict']}"
                          + (f" ({r['note']})" if r.get("note") else ""))
         lines.append("  (u: unresolvable at that level, F: FAIL; residuals are relative"
                      + ("; in h: the order from the finest width to h / S, where the finest"
-                        " residual lies beyond 3 fit errors" if spaced else "") + ")")
+                        " residual lies beyond 3 fit errors" if spaced else "")
+                     + ("; bound: the order of the residual's bound by the distance of its "
+                        "inputs from the sharp solution" if against else "") + ")")
+        lines.append(f"  sharp solution: {self.sharp}")
         for i, reason in enumerate(self.reasons, 1):
             lines.append(f"  unresolvable ({i}): {reason}")
         word = {"pass": "CERTIFIED", "FAIL": "FAIL", "unresolvable": "UNRESOLVABLE"}
@@ -233,12 +253,15 @@ def _same_boundaries(levels: list[Level]) -> tuple[list, list[str]]:
     return chosen, changed
 
 
-def summarize(levels: list[Level], h_exponent: float = 1.0
+def summarize(levels: list[Level], h_exponent: float = 1.0, sharp: JumpReport | None = None
               ) -> tuple[list[dict[str, Any]], list[str]]:  # fmt: skip
     """Per condition (the boundary that continues the stored state's first one):
     residuals, statuses, order, verdict; a change in the number of boundaries between
-    levels is a row of its own that fails (:func:`_same_boundaries`)."""
+    levels is a row of its own that fails (:func:`_same_boundaries`). With ``sharp``
+    (the check of the scene's sharp solution) each row also holds its distance bounds
+    (:func:`~.analysis.jumps.distance_bound`) and their order."""
     chosen, changed = _same_boundaries(levels)
+    against = _sharp_boundary(sharp, chosen)
     per_level = [{c.name: c for c in b.conditions} if b is not None else {}
                  for b in chosen]
     rows, reasons = [], []
@@ -269,6 +292,15 @@ def summarize(levels: list[Level], h_exponent: float = 1.0
         h_order = _spacing_order(levels, conds, path)
         if h_order is not None:
             row["order_h"] = h_order
+        sharp_order = None
+        if against is not None:
+            row["bounds"] = bounds = [distance_bound(b.inputs, against.inputs)[name]
+                                      if b is not None and "A" in b.inputs else None
+                                      for b in chosen]  # fmt: skip
+            known = [i for i in resolved if bounds[i] is not None]
+            sharp_order = measured_order([levels[i].width for i in known],
+                                         [bounds[i] for i in known])
+            row["order_sharp"] = sharp_order
         if status[-1] == "unresolvable":
             row["verdict"] = "unresolvable"
             reasons.append(conds[-1].unresolvable_because())
@@ -286,6 +318,10 @@ def summarize(levels: list[Level], h_exponent: float = 1.0
             row["verdict"] = "pass"
             row["note"] = (f"stalls at fixed eps / h (order {order or 0.0:.2f}) and falls at "
                            f"order {h_order:.2f} in h at the finest width: the grid's floor")
+        elif sharp_order is not None and sharp_order >= MIN_ORDER:
+            row["verdict"] = "pass"
+            row["note"] = (f"its own order {order or 0.0:.2f}; bounded by its inputs' distance "
+                           f"from the sharp solution, which falls at order {sharp_order:.2f}")
         else:
             row["verdict"], row["note"] = "FAIL", f"order below {MIN_ORDER:g}"
             if levels[-1].spacing == 1.0 and h_exponent == 1.0:
@@ -294,6 +330,17 @@ def summarize(levels: list[Level], h_exponent: float = 1.0
                                 "refines past it")
         rows.append(row)
     return rows, [r for i, r in enumerate(reasons) if r and r not in reasons[:i]]
+
+
+def _sharp_boundary(sharp: JumpReport | None, chosen: list):
+    """The sharp solution's phase boundary nearest to the stored state's, if phase A
+    lies on the same side of both (None without a sharp check or a stored boundary)."""
+    ref = chosen[0] if chosen else None
+    if sharp is None or ref is None or ref.kind != "boundary" or not sharp.boundaries:
+        return None
+    best = min(sharp.boundaries, key=lambda b: abs(_position(b) - _position(ref)))
+    same = best.location.get("A_side") == ref.location.get("A_side")
+    return best if same and best.kind == "boundary" and "A" in best.inputs else None
 
 
 def _spacing_order(levels: list[Level], conds: list, path: list[int]) -> float | None:
@@ -350,6 +397,32 @@ def carry_state(grid_from, state: np.ndarray, widths_from: tuple[float, ...], gr
         ip = RegularGridInterpolator(axes, d, bounds_error=False, fill_value=None)
         out.append(np.tanh(ip(points).reshape(grid_to.shape) / (math.sqrt(2.0) * w1)))
     return np.stack(out)
+
+
+def sharp_reference(scene: Scene, out: Path) -> tuple[JumpReport | None, str]:
+    """The check of the sharp solution of a two-phase axisymmetric scene, solved into
+    ``out`` (reused when it holds the same scene), and what it is; (None, why not) for
+    other scenes or where the sharp solver finds none that passes its own check."""
+    from .errors import VesicleError
+    from .run import run
+    from .sharp.scene import case_of
+
+    if scene.scene.geometry != "axisymmetric" or scene.phases is None:
+        return None, "none: the sharp solver covers axisymmetric two-phase scenes"
+    data = scene_to_dict(scene)
+    data["scene"]["model"] = "sharp"
+    try:
+        sharp = scene_from_dict(data)
+        if case_of(sharp) != "two-phase":
+            return None, f"none: the sharp case of this scene is {case_of(sharp)!r}"
+        if not _reusable(out, sharp):
+            run(sharp, out, progress=False, overwrite=True)
+        report = check_result(out)
+    except (VesicleError, ValueError) as err:  # no sharp solution of this scene
+        return None, f"none: {err}"
+    if report.verdict != "pass":
+        return None, f"none: the sharp solution in {out} does not pass its own check"
+    return report, f"{out} (its check passes)"
 
 
 def _reusable(directory: Path, scene: Scene) -> bool:
@@ -435,7 +508,8 @@ def certify(directory: str | Path, factors: tuple[float, ...] = FACTORS,
         levels.append(Level(f, *_eps_xi(_widths(sc)), tuple(sc.grid.cells), out,
                             check_result(out, band=None if band is None else band * f),
                             int(summary.get("steps", 0)), time.perf_counter() - t0, h))
-    cert.rows, cert.reasons = summarize(levels, h_exponent)
+    sharp, cert.sharp = sharp_reference(scene, directory / "refine" / "sharp")
+    cert.rows, cert.reasons = summarize(levels, h_exponent, sharp)
     write_json(directory / "refine" / "certificate.json", _jsonable(cert.to_dict()))
     return cert
 

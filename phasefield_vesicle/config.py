@@ -908,6 +908,12 @@ def dumps(data: dict) -> str:
     return tomli_w.dumps(plain(data))
 
 
+def scene_text(scene: Scene) -> str:
+    """The scene's TOML: the text it was read from, else its dictionary written out
+    (a scene built in Python), so that a result always stores a readable scene."""
+    return scene.text or dumps(scene_to_dict(scene))
+
+
 def _toml_value(value: Any) -> str:
     """One value as a TOML literal on one line (tomli-w; the docs table, the tests)."""
     import tomli_w

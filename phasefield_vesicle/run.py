@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from . import signals
-from .config import Scene, scene_to_dict
+from .config import Scene, scene_text
 from .dynamics import TABLEAUX, DtController, IMEXStepper
 from .errors import ConfigError, Interrupted, RunFailed
 from .io.results import Result, ResultWriter
@@ -216,7 +216,7 @@ def result_attrs(setup: Setup) -> tuple[dict, dict]:
         "model": scene.scene.model,
         "geometry": scene.scene.geometry,
         "fields": list(setup.model.fields),
-        "scene_toml": scene.text or _scene_text(scene),
+        "scene_toml": scene_text(scene),
     }
     info = {
         "geometry": scene.scene.geometry,
@@ -227,12 +227,6 @@ def result_attrs(setup: Setup) -> tuple[dict, dict]:
     for i, c in enumerate(grid.pde_grid.axes_coords):
         info[f"axis_{i}"] = np.asarray(c)
     return attrs, info
-
-
-def _scene_text(scene: Scene) -> str:
-    from .config import dumps
-
-    return dumps(scene_to_dict(scene))
 
 
 def linear_part(scene: Scene) -> str:

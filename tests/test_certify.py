@@ -259,3 +259,93 @@ def test_a_refined_level_short_of_steady_state_decides_nothing(relaxed):
     assert cert.verdict == "unresolvable" and cert.exit_code == 4
     assert any("level 1/2 (eps = 0.08) is not an equilibrium: relative dissipation rate 2.30e-09"
                in r for r in reasons)
+
+
+def _sharp_levels(widths, offset):
+    """Levels at ``widths`` whose boundary is the sharp solution's (v = 0.9, f = 0.3,
+    sigma = 2) with H of side A and the tension of B moved by ``offset`` + w, and the
+    sharp check itself."""
+    import copy
+    from pathlib import Path
+
+    from phasefield_vesicle.analysis import jumps
+    from phasefield_vesicle.certify import Level
+    from phasefield_vesicle.sharp import solve_two_phase
+
+    sol = solve_two_phase(0.9, 0.3, 2.0)
+    sharp = jumps.check_sharp(sol.arrays(), ((1.0, 0.0, 0.0), (1.0, 0.0, 0.0)), 2.0)
+    levels = []
+    for w in widths:
+        report = copy.deepcopy(sharp)
+        inputs = report.boundaries[0].inputs
+        inputs["A"]["H"] += offset + w
+        inputs["materials"]["B"]["tension"] += offset + w
+        levels.append(Level(w / widths[0], w, w, (1, 1), Path("."), report))
+    return levels, sharp
+
+
+def test_a_stalled_row_whose_inputs_approach_the_sharp_solution_is_certified():
+    """A row stalled at order 0.1 passes on its distance bound (its inputs' distance from
+    the sharp solution, analysis.jumps.distance_bound) when that falls at order >= 0.8,
+    with the note that says so; it stays FAIL without a sharp solution and where the
+    inputs approach another state (a fixed offset from the sharp one)."""
+    from phasefield_vesicle.certify import summarize
+
+    stall, errors = [2.0e-2, 1.9e-2, 1.8e-2], [1e-4] * 3
+
+    def conormal(offset, with_sharp=True):
+        levels, sharp = _sharp_levels([0.08, 0.08 / 2**0.5, 0.04], offset)
+        changed = _with_residuals(levels, "conormal", stall, errors)
+        rows = summarize(changed, sharp=sharp if with_sharp else None)[0]
+        return {r["condition"]: r for r in rows}["conormal"]
+
+    row = conormal(0.0)
+    assert row["order"] < 0.2 and row["order_sharp"] == pytest.approx(1.0, abs=0.05)
+    assert row["verdict"] == "pass" and "distance from the sharp solution" in row["note"]
+    assert all(b > 0 for b in row["bounds"])
+    assert conormal(0.0, with_sharp=False)["verdict"] == "FAIL"
+    other = conormal(0.2)
+    assert other["order_sharp"] < 0.8 and other["verdict"] == "FAIL"
+
+
+def test_a_one_phase_scene_has_no_sharp_reference(relaxed):
+    cert = certify(relaxed, progress=False)
+    assert cert.sharp.startswith("none: the sharp solver covers axisymmetric two-phase")
+    assert all("order_sharp" not in r for r in cert.rows)
+
+
+def test_a_two_phase_equilibrium_approaches_the_sharp_solution_under_refinement(tmp_path):
+    """The jump study's S1 (v = 0.9, f = 0.3, sigma = 2) at eps = 0.12, certified: the
+    sharp solution of the same scene is solved into refine/sharp, every residual lies
+    below its distance bound at every level, and every bound falls at order >= 0.8: the
+    refined equilibria approach the sharp solver's boundary values (the independent
+    truth), not only a zero residual."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    import jumps_convergence as jc
+
+    out = tmp_path / "s1"
+    run(jc.scene("S1", 0.12), out)
+    cert = certify(out, progress=False)
+    assert cert.sharp.startswith(str(out / "refine" / "sharp"))
+    assert cert.verdict == "pass"
+    for row in cert.rows:
+        assert all(abs(r) <= b for r, b in zip(row["residuals"], row["bounds"], strict=True))
+        assert row["order_sharp"] >= 0.8, row["condition"]
+    solved = (out / "refine" / "sharp" / "result.h5").stat().st_mtime_ns
+    again = certify(out, progress=False)  # the sharp solution is reused
+    assert (out / "refine" / "sharp" / "result.h5").stat().st_mtime_ns == solved
+    assert [r["bounds"] for r in again.rows] == [r["bounds"] for r in cert.rows]
+
+
+def test_a_scene_the_sharp_solver_does_not_cover_has_no_sharp_reference(tmp_path):
+    """A two-phase scene on a substrate: the sharp model refuses the [substrate] section,
+    so the certificate keeps the residuals' rule and says why there is no bound."""
+    from phasefield_vesicle.certify import sharp_reference
+
+    scene = load_scene(builtin_config("adhesion_two-phase"))
+    report, why = sharp_reference(scene, tmp_path / "sharp")
+    assert report is None and why.startswith("none: ") and "substrate" in why
+    assert not (tmp_path / "sharp").exists()

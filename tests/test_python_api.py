@@ -67,3 +67,20 @@ def test_a_closed_pipe_is_not_an_error(tmp_path):
                           stdout=write, stderr=subprocess.PIPE, text=True, env=env, timeout=60)
     os.close(write)
     assert proc.returncode == 0 and proc.stderr == "", proc.stderr
+
+
+def test_a_sharp_scene_built_in_python_stores_a_readable_scene(tmp_path):
+    """A scene made from a dictionary has no file text; its sharp result still stores
+    the scene (written out from the dictionary), so check and info can read it."""
+    from phasefield_vesicle.config import builtin_config, load_scene, scene_from_dict
+    from phasefield_vesicle.config import scene_to_dict
+    from phasefield_vesicle.io.results import load_result
+    from phasefield_vesicle.run import run
+
+    data = scene_to_dict(load_scene(builtin_config("sharp_closed")))
+    data["sharp"].update(continuation="none")
+    scene = scene_from_dict(data)
+    assert not scene.text
+    run(scene, tmp_path / "sharp")
+    stored = load_result(tmp_path / "sharp").scene()
+    assert stored.scene.model == "sharp" and stored.membrane.reduced_volume == 0.95

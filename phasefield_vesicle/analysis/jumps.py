@@ -316,6 +316,55 @@ def evaluate_conditions(
     return out
 
 
+def distance_bound(state: dict[str, Any], sharp: dict[str, Any]) -> dict[str, float]:
+    r"""Per condition, a bound of a state's |residual| by its distance from the sharp
+    solution of the same scene at the same boundary.
+
+    ``state`` and ``sharp`` are boundary reports' ``inputs`` (one-sided values of sides
+    A and B and the phases' tensions). With g = residual / scale a function of these
+    inputs x, x* the sharp solution's and x^(q) the state's with its first q inputs
+    moved to x*,
+
+    .. math:: |g(x)| \le |g(x^*)| + \sum_q |g(x^{(q)}) - g(x^{(q-1)})|
+
+    exactly (a telescoping sum and the triangle inequality). Inputs a condition does not
+    depend on add nothing, so each row's bound falls as fast as the slowest of its own
+    inputs approaches the sharp value. The sharp meridian is first translated along z
+    to the state's boundary (every residual is invariant under it), and psi is moved by
+    its wrapped difference.
+    """
+    sides = {t: {k: float(v) for k, v in state[t].items() if k not in DERIVED}
+             for t in ("A", "B")}  # fmt: skip
+    shift = 0.5 * (sides["A"]["z"] + sides["B"]["z"] - sharp["A"]["z"] - sharp["B"]["z"])
+    target = {t: {k: float(sharp[t][k]) + (shift if k == "z" else 0.0)
+                  for k in sides[t] if k in sharp[t]} for t in ("A", "B")}  # fmt: skip
+    tensions = [float(state["materials"][t]["tension"]) for t in ("A", "B")]
+    materials = state["materials"]
+    sigma = float(state["line_tension"])
+
+    def g() -> dict[str, float]:
+        ma, mb = (PhaseMaterial(**{**materials[t], "tension": tensions[i]})
+                  for i, t in enumerate(("A", "B")))  # fmt: skip
+        raw = _raw(dict(sides["A"]), dict(sides["B"]), ma, mb, sigma, {})
+        return {k: r / s for k, (r, s, _, _) in raw.items()}
+
+    last = g()
+    bound = {k: 0.0 for k in last}
+    moves = [(t, q) for t in ("A", "B") for q in target[t]] + [("tension", 0), ("tension", 1)]
+    for where, q in moves:
+        if where == "tension":
+            tensions[q] = float(sharp["materials"]["AB"[q]]["tension"])
+        elif q == "psi":
+            sides[where][q] += _wrap(target[where][q] - sides[where][q])
+        else:
+            sides[where][q] = target[where][q]
+        now = g()
+        for k in bound:
+            bound[k] += abs(now[k] - last[k])
+        last = now
+    return {k: bound[k] + abs(last[k]) for k in bound}
+
+
 # =================================================================== reports
 @dataclass
 class BoundaryReport:

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ..config import Scene
+from ..config import Scene, scene_text
 from ..errors import ConfigError
 from ..io.atomic import _jsonable, write_json
 from .continuation import follow
@@ -332,6 +332,6 @@ def run_scene(scene: Scene, out_dir: str | Path) -> dict:
             ]
             summary["continuation"]["boundary_radius"] = [s.boundary_radius for s in sols]
     parameter = None if values is None else (scene.sharp.continuation, values)
-    write_result(out / "result.h5", scene.text, case_of(scene), sols, parameter)
+    write_result(out / "result.h5", scene_text(scene), case_of(scene), sols, parameter)
     write_json(out / "summary.json", summary)
     return json.loads(json.dumps(_jsonable(summary)))

@@ -471,3 +471,35 @@ def test_the_boundary_circle_is_read_from_the_outer_limits(sharp_solutions):
                     strict=True):  # fmt: skip
         assert b.residual == pytest.approx(a.residual, abs=1e-12)
         assert abs(b.residual) < 3 * b.error + 1e-3, b
+
+
+def test_the_distance_bound_holds_every_residual_and_only_its_own_inputs(sharp_solutions):
+    """distance_bound: zero (to the sharp floor) at the sharp solution itself, never below
+    |residual| (telescoping sum and triangle inequality, exact), here on a phase-field
+    field of the sharp shape at eps = 0.15 with fitted limits (residuals 1e-3 - 1e-1); a
+    tension moved alone enters only the rows that hold the tensions."""
+    import copy
+
+    name = "sigma>0, k C kG differ"
+    *_, sig, k, c, g = SHARP_CASES[name]
+    sol = sharp_solutions[name]
+    sharp = jumps.check_sharp(sol.arrays(), _materials(k, c, g), sig).boundaries[0]
+    assert max(jumps.distance_bound(sharp.inputs, sharp.inputs).values()) < 1e-6
+    grid = CylindricalBackend((32, 92), (1.6, 4.6))
+    phases = load_scene(builtin_config("sharp_two-phase"),
+                        ["phases.line_tension=1.5", "phases.interface_width=0.15",
+                         "phases.bending_modulus=[1.5, 1.0]",
+                         "phases.spontaneous_curvature=[0.5, 0.0]",
+                         "phases.gaussian_modulus=[0.3, 0.0]"]).phases  # fmt: skip
+    lam_a, lam_b = sol.tension
+    state = jumps.check_phase_field(grid, _sharp_field(sol, grid, 0.15, 0.15), eps=0.15,
+                                    tension=lam_b, phases=phases,
+                                    phase_area_multiplier=lam_a - lam_b).boundaries[0]
+    bound = jumps.distance_bound(state.inputs, sharp.inputs)
+    for cond in state.conditions:
+        assert bound[cond.name] >= abs(cond.residual) - 1e-12, cond.name
+    assert max(abs(cond.residual) for cond in state.conditions) > 1e-3
+    moved = copy.deepcopy(sharp.inputs)
+    moved["materials"]["A"]["tension"] += 0.1
+    bound = jumps.distance_bound(moved, sharp.inputs)
+    assert {n for n, b in bound.items() if b > 1e-6} == {"conormal", "we_A", "we_B"}
