@@ -29,7 +29,8 @@ a row that balances terms converging at different orders, whose sum falls slowly
 changes sign before it reaches its asymptotic order (budding's conormal row: each of
 its terms approaches the sharp value at order >= 1, the row at 0.61 over the levels
 this machine holds; docs/theory.md). A state that approaches another equilibrium than
-the sharp one keeps a bound that does not fall, and its FAIL.
+the sharp one keeps a bound that does not fall, and its FAIL; a row that passes
+otherwise while its bound does not fall keeps its pass, with a note saying so.
 
 At fixed eps / h a residual holds an O((h / eps)^2) part of the discrete profile that
 does not fall with w: it stalls once the O(w) part is below it. ``spacing`` (``check
@@ -328,6 +329,10 @@ def summarize(levels: list[Level], h_exponent: float = 1.0, sharp: JumpReport | 
                 row["note"] += ("; --spacing 1.5 tells whether the stall is the grid's "
                                 "(eps / h is fixed along the levels), --h-exponent 1.5 "
                                 "refines past it")
+        if row["verdict"] == "pass" and sharp_order is not None and sharp_order < MIN_ORDER:
+            row["note"] = ", ".join(filter(None, [row.get("note"), (
+                f"its bound falls at order {sharp_order:.2f} only: its inputs have not been "
+                "seen to approach the sharp solution")]))  # fmt: skip
         rows.append(row)
     return rows, [r for i, r in enumerate(reasons) if r and r not in reasons[:i]]
 
@@ -508,6 +513,9 @@ def certify(directory: str | Path, factors: tuple[float, ...] = FACTORS,
         levels.append(Level(f, *_eps_xi(_widths(sc)), tuple(sc.grid.cells), out,
                             check_result(out, band=None if band is None else band * f),
                             int(summary.get("steps", 0)), time.perf_counter() - t0, h))
+    if progress and stream is not None and scene.phases is not None:
+        print("  the sharp solution of the same scene, for the distance bounds: "
+              f"{directory / 'refine' / 'sharp'}", file=stream)
     sharp, cert.sharp = sharp_reference(scene, directory / "refine" / "sharp")
     cert.rows, cert.reasons = summarize(levels, h_exponent, sharp)
     write_json(directory / "refine" / "certificate.json", _jsonable(cert.to_dict()))

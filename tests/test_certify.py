@@ -288,12 +288,13 @@ def test_a_stalled_row_whose_inputs_approach_the_sharp_solution_is_certified():
     """A row stalled at order 0.1 passes on its distance bound (its inputs' distance from
     the sharp solution, analysis.jumps.distance_bound) when that falls at order >= 0.8,
     with the note that says so; it stays FAIL without a sharp solution and where the
-    inputs approach another state (a fixed offset from the sharp one)."""
+    inputs approach another state (a fixed offset from the sharp one). A row at its noise
+    floor still passes there, with a note that its inputs did not converge."""
     from phasefield_vesicle.certify import summarize
 
-    stall, errors = [2.0e-2, 1.9e-2, 1.8e-2], [1e-4] * 3
+    stall = [2.0e-2, 1.9e-2, 1.8e-2]
 
-    def conormal(offset, with_sharp=True):
+    def conormal(offset, with_sharp=True, errors=(1e-4,) * 3):
         levels, sharp = _sharp_levels([0.08, 0.08 / 2**0.5, 0.04], offset)
         changed = _with_residuals(levels, "conormal", stall, errors)
         rows = summarize(changed, sharp=sharp if with_sharp else None)[0]
@@ -306,6 +307,10 @@ def test_a_stalled_row_whose_inputs_approach_the_sharp_solution_is_certified():
     assert conormal(0.0, with_sharp=False)["verdict"] == "FAIL"
     other = conormal(0.2)
     assert other["order_sharp"] < 0.8 and other["verdict"] == "FAIL"
+    # at the noise floor the row passes, and the note says its inputs did not converge
+    floor = conormal(0.2, errors=(1e-2,) * 3)
+    assert floor["verdict"] == "pass" and floor["note"].startswith("at the noise floor, ")
+    assert "not been seen to approach the sharp solution" in floor["note"]
 
 
 def test_a_one_phase_scene_has_no_sharp_reference(relaxed):

@@ -72,8 +72,7 @@ def test_a_closed_pipe_is_not_an_error(tmp_path):
 def test_a_sharp_scene_built_in_python_stores_a_readable_scene(tmp_path):
     """A scene made from a dictionary has no file text; its sharp result still stores
     the scene (written out from the dictionary), so check and info can read it."""
-    from phasefield_vesicle.config import builtin_config, load_scene, scene_from_dict
-    from phasefield_vesicle.config import scene_to_dict
+    from phasefield_vesicle.config import builtin_config, load_scene, scene_from_dict, scene_to_dict
     from phasefield_vesicle.io.results import load_result
     from phasefield_vesicle.run import run
 
