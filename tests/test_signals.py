@@ -229,3 +229,38 @@ def test_a_signal_inside_an_atomic_write_waits_for_the_rename(tmp_path):
             signal.raise_signal(signal.SIGINT)
         with pytest.raises(Interrupted, match="SIGINT"):
             signals.check()
+
+
+CAUGHT_IN_EXEC = '''
+import runpy
+import sys
+
+import phasefield_vesicle.cli as cli
+
+
+def main(argv=None):  # a command whose SIGINT lands in an exec of a string, and is caught
+    try:
+        with cli.signals_raise():
+            exec("import os, signal\\nos.kill(os.getpid(), signal.SIGINT)\\n"
+                 "for _ in range(10**6): pass")
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+cli.main = main
+sys.argv = ["phasefield_vesicle"]
+runpy.run_module("phasefield_vesicle", run_name="__main__")
+'''
+
+
+def test_a_sigint_caught_inside_an_exec_of_a_string_still_exits_130(tmp_path):
+    """CPython ends a ``-m`` process by SIGINT (returncode -2) once a KeyboardInterrupt
+    has passed through exec() of a string, even a caught one (dataclasses do that during
+    imports: 1 in ~100 signals of the campaign); python -m phasefield_vesicle exits 130
+    all the same."""
+    (tmp_path / "caught_in_exec.py").write_text(CAUGHT_IN_EXEC)
+    proc = subprocess.run([sys.executable, "-m", "caught_in_exec"], cwd=tmp_path,
+                          capture_output=True, text=True, env=_env(), timeout=120)
+    assert proc.returncode == 130, (proc.returncode, proc.stderr)
+    assert proc.stderr.strip() == "interrupted"

@@ -138,9 +138,16 @@ def test_a_3d_domain_that_buds_off_stops_with_a_topology_event(tmp_path):
     """The issue's 3D case: a domain of phase A (15 % of the area) at the pole of a
     prolate vesicle, line tension 8, buds and its neck closes: the bud becomes a separate
     vesicle (two spheres, Euler characteristic 2 + 2) and the domain boundary is gone
-    (1385 steps; 17 minutes on the 2 loaded cores, docs/faults.md)."""
+    (980 steps, t = 1.01; 42 s on 2 cores, docs/faults.md).
+
+    At v = 0.8: spheres of the two phases' areas hold at most V = 3.526 (4 pi / 3 times
+    0.15^1.5 + 0.85^1.5), and v = 0.8 is V = 3.351. At the issue's v = 0.85 (V = 3.560)
+    they cannot. There the sharp solver's equilibrium is a bud with an open neck
+    (radius 0.170 at sigma = 8, 0.155 at 16), and the phase field, holding the fraction
+    on phi = 0, goes towards it. Its pinch-off there at t = 1.3 came from the diffuse
+    phase-area offset held before."""
     data = {"scene": {"name": "bud-off-3d", "geometry": "3d"},
-            "membrane": {"initial": "prolate", "reduced_volume": 0.85},
+            "membrane": {"initial": "prolate", "reduced_volume": 0.8},
             "phases": {"fraction": 0.15, "line_tension": 8.0, "interface_width": 0.14},
             "grid": {"interface_width": 0.14, "width_in_cells": 2.0},
             "dynamics": {"dt_max": 0.01, "t_end": 4.0},
