@@ -338,22 +338,21 @@ def distance_bound(state: dict[str, Any], sharp: dict[str, Any]) -> dict[str, fl
     shift = 0.5 * (sides["A"]["z"] + sides["B"]["z"] - sharp["A"]["z"] - sharp["B"]["z"])
     target = {t: {k: float(sharp[t][k]) + (shift if k == "z" else 0.0)
                   for k in sides[t] if k in sharp[t]} for t in ("A", "B")}  # fmt: skip
-    tensions = [float(state["materials"][t]["tension"]) for t in ("A", "B")]
-    materials = state["materials"]
+    tensions = {t: float(state["materials"][t]["tension"]) for t in ("A", "B")}
     sigma = float(state["line_tension"])
 
     def g() -> dict[str, float]:
-        ma, mb = (PhaseMaterial(**{**materials[t], "tension": tensions[i]})
-                  for i, t in enumerate(("A", "B")))  # fmt: skip
+        ma, mb = (PhaseMaterial(**{**state["materials"][t], "tension": tensions[t]})
+                  for t in ("A", "B"))  # fmt: skip
         raw = _raw(dict(sides["A"]), dict(sides["B"]), ma, mb, sigma, {})
         return {k: r / s for k, (r, s, _, _) in raw.items()}
 
     last = g()
     bound = {k: 0.0 for k in last}
-    moves = [(t, q) for t in ("A", "B") for q in target[t]] + [("tension", 0), ("tension", 1)]
+    moves = [(t, q) for t in ("A", "B") for q in target[t]] + [("tension", "A"), ("tension", "B")]
     for where, q in moves:
         if where == "tension":
-            tensions[q] = float(sharp["materials"]["AB"[q]]["tension"])
+            tensions[q] = float(sharp["materials"][q]["tension"])
         elif q == "psi":
             sides[where][q] += _wrap(target[where][q] - sides[where][q])
         else:
