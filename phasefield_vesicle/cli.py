@@ -204,7 +204,11 @@ def cmd_check(args) -> int:
         cert = certify(args.dir, factors=level_factors(args.levels), band=args.band,
                        progress=not args.json, spacing=args.spacing,
                        h_exponent=args.h_exponent)
-        print(json.dumps(_jsonable(cert.to_dict()), indent=2) if args.json else cert.table())
+        from .viz.certificate import plot_certificate
+
+        png = plot_certificate(cert.to_dict(), Path(args.dir) / "refine" / "certificate.png")
+        print(json.dumps(_jsonable(cert.to_dict()), indent=2) if args.json else
+              f"{cert.table()}\n  figure: {png}")
         return cert.exit_code
 
     if args.spacing is not None or args.h_exponent != 1.0:

@@ -50,7 +50,10 @@ def test_a_relaxed_equilibrium_is_certified_and_the_runs_are_reused(relaxed, cap
     again = certify(relaxed, progress=False)  # the refined runs are reused
     assert [lv.steps for lv in again.levels] == [lv.steps for lv in cert.levels]
     assert main(["check", str(relaxed), "--refine"]) == 0
-    assert "result: CERTIFIED" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "result: CERTIFIED" in out
+    png = relaxed / "refine" / "certificate.png"
+    assert f"figure: {png}" in out and png.stat().st_size > 10_000
 
 
 def test_an_unconverged_state_is_not_certified(tmp_path):
@@ -339,6 +342,12 @@ def test_a_two_phase_equilibrium_approaches_the_sharp_solution_under_refinement(
     for row in cert.rows:
         assert all(abs(r) <= b for r, b in zip(row["residuals"], row["bounds"], strict=True))
         assert row["order_sharp"] >= 0.8, row["condition"]
+    from matplotlib.image import imread
+
+    from phasefield_vesicle.viz.certificate import plot_certificate
+
+    image = imread(plot_certificate(cert.to_dict(), tmp_path / "certificate.png"))
+    assert image.shape[0] > 400 and image.shape[1] > 800  # residuals, bounds, legend
     solved = (out / "refine" / "sharp" / "result.h5").stat().st_mtime_ns
     again = certify(out, progress=False)  # the sharp solution is reused
     assert (out / "refine" / "sharp" / "result.h5").stat().st_mtime_ns == solved
