@@ -377,7 +377,8 @@ def parser() -> argparse.ArgumentParser:
                     "/ 2 (same eps / h, warm start; kept in DIR/refine/), check each level "
                     "and measure each residual's order (axisymmetric two-phase scenes: also "
                     "that of its bound by the sharp solution, DIR/refine/sharp; "
-                    "docs/theory.md); exit 0 certified, 1 FAIL, 4 unresolvable")
+                    "docs/theory.md) and draw DIR/refine/certificate.png; exit 0 certified, "
+                    "1 FAIL, 4 unresolvable")
     ck.add_argument("--levels", type=int, default=3, metavar="N",
                     help="with --refine: N levels, (eps, xi) x 2^(-i/2) for i = 0 .. N - 1 "
                     "(default 3; a neck or curvature radius below 4 eps at eps / 2 needs "
