@@ -61,6 +61,8 @@ def test_an_unconverged_state_is_not_certified(tmp_path):
     run(load_scene(builtin_config("default"), [*COARSE, "dynamics.max_steps=2"]), out)
     cert = certify(out, progress=False)
     assert cert.verdict == "FAIL" and cert.exit_code == 1
+    assert main(["check", str(out), "--refine"]) == 1  # and its figure is drawn
+    assert (out / "refine" / "certificate.png").exists()
     assert len(cert.levels) == 1  # nothing refined
     assert "not an equilibrium" in cert.table()
     # two short steps: the decrement is small (d ~ dt |G|^2) but does not count yet

@@ -67,6 +67,7 @@ def plot_certificate(data: dict[str, Any], png: str | Path) -> Path:
     ax.grid(True, which="both", lw=0.3, alpha=0.5)
     fig.tight_layout()
     png = Path(png)
+    png.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(png, dpi=110)
     plt.close(fig)
     return png
