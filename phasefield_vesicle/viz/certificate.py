@@ -34,9 +34,9 @@ def plot_certificate(data: dict[str, Any], png: str | Path) -> Path:
     w = np.array([levels[i]["width"] for i in path])
     rows = [r for r in data["conditions"] if r["condition"] != "boundaries"]
     fig, ax = plt.subplots(figsize=(10.5, 5.0))
-    colours = plt.cm.tab10(np.arange(10))
+    colours = plt.cm.tab10(np.arange(len(rows)) % 10)
     top = 0.0
-    for row, colour in zip(rows, colours, strict=False):
+    for row, colour in zip(rows, colours, strict=True):
         res = np.abs([row["residuals"][i] for i in path])
         decided = np.array([row["statuses"][i] != "unresolvable" for i in path])
         top = max(top, float(res.max()))
