@@ -14,7 +14,6 @@ the same scene (e.g. the levels of ``check --refine``, ``DIR/refine/w*``).
 from __future__ import annotations
 
 import argparse
-import csv
 import sys
 from pathlib import Path
 
@@ -22,6 +21,8 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+
+from common import write_csv  # noqa: E402
 
 from phasefield_vesicle.analysis import boundary as bd  # noqa: E402
 from phasefield_vesicle.analysis import jumps  # noqa: E402
@@ -33,7 +34,8 @@ QUANTITIES = ("psi", "H", "dH")
 
 
 def sharp_values(directory: str):
-    """(side A, side B) of the sharp solver's stored boundary node, and the materials."""
+    """(side A, side B) of the sharp solver's stored boundary node, the materials, the
+    tensions (A, B), sigma and the pressure."""
     res = load_result(directory)
     mer = load_sharp(directory)["final"]
     m = bd.sharp_meridian(mer["s"], mer["r"], mer["z"], mer["psi"], mer["H"], mer["L"],
@@ -44,12 +46,13 @@ def sharp_values(directory: str):
     lam = np.asarray(mer["lam"], float)
     ph = np.asarray(mer["phase"])
     tensions = (float(lam[ph == 0][-1]), float(lam[ph == 1][0]))
-    return a, b, mats, tensions, float(res.scene().phases.line_tension)
+    return (a, b, mats, tensions, float(res.scene().phases.line_tension),
+            float(res.summary["pressure"]))
 
 
 def level_values(directory: str):
-    """w, the fitted and the continued (side A, side B) of a phase-field result, and
-    its tensions."""
+    """w, the fitted and the continued (side A, side B) of a phase-field result, its
+    tensions (A, B) and its pressure."""
     res = load_result(directory)
     scene = res.scene()
     ph = scene.phases
@@ -64,7 +67,7 @@ def level_values(directory: str):
     mats = jumps.phase_materials(ph)
     fitted = bd.one_sided_limits(m, loc, band, materials=mats)
     continued = bd.continued_limits(m, loc, band, mats, tensions, pressure)
-    return w, fitted, continued, tensions
+    return w, fitted, continued, tensions, pressure
 
 
 def conormal_terms(a, b, mats, tensions, sigma):
@@ -81,7 +84,7 @@ def main() -> None:
     ap.add_argument("levels", nargs="+")
     ap.add_argument("--csv", type=Path, default=None)
     args = ap.parse_args()
-    sa, sb, mats, sharp_tensions, sigma = sharp_values(args.sharp)
+    sa, sb, mats, sharp_tensions, sigma, sharp_p = sharp_values(args.sharp)
     rows = []
     print(f"sharp: {args.sharp}")
     for q in QUANTITIES:
@@ -89,8 +92,12 @@ def main() -> None:
     sf = conormal_terms(sa, sb, mats, sharp_tensions, sigma)
     print(f"  F_nu A {sf[0]:+.4f}  F_nu B {sf[1]:+.4f}  sigma kappa_g {sf[2]:+.4f}")
     for d in args.levels:
-        w, fitted, continued, tensions = level_values(d)
+        w, fitted, continued, tensions, p = level_values(d)
         print(f"{d}: w = {w:.4g}")
+        print(f"  multipliers: p {p:.4f} (sharp {sharp_p:.4f}), lambda_A {tensions[0]:.4f} "
+              f"({sharp_tensions[0]:.4f}), lambda_B {tensions[1]:.4f} "
+              f"({sharp_tensions[1]:.4f}), p/2 - lambda_B {p / 2 - tensions[1]:.5f} "
+              f"({sharp_p / 2 - sharp_tensions[1]:.5f})")
         for q in QUANTITIES:
             for side, f, c, s in (("A", fitted[0], continued[0], sa),
                                   ("B", fitted[1], continued[1], sb)):  # fmt: skip
@@ -107,11 +114,7 @@ def main() -> None:
             rows.append({"level": d, "w": w, "quantity": n, "side": "", "fit": "",
                          "fit_error": "", "continued": v, "continued_error": "", "sharp": s})
     if args.csv is not None:
-        args.csv.parent.mkdir(parents=True, exist_ok=True)
-        with args.csv.open("w", newline="") as fh:
-            writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-            writer.writeheader()
-            writer.writerows(rows)
+        write_csv(rows, args.csv)
         print(f"wrote {args.csv}")
 
 

@@ -263,6 +263,9 @@ def summarize(levels: list[Level], h_exponent: float = 1.0, sharp: JumpReport | 
     (:func:`~.analysis.jumps.distance_bound`) and their order."""
     chosen, changed = _same_boundaries(levels)
     against = _sharp_boundary(sharp, chosen)
+    bounds_at = None if against is None else [
+        distance_bound(b.inputs, against.inputs) if b is not None and "A" in b.inputs
+        else None for b in chosen]  # fmt: skip
     per_level = [{c.name: c for c in b.conditions} if b is not None else {}
                  for b in chosen]
     rows, reasons = [], []
@@ -294,10 +297,8 @@ def summarize(levels: list[Level], h_exponent: float = 1.0, sharp: JumpReport | 
         if h_order is not None:
             row["order_h"] = h_order
         sharp_order = None
-        if against is not None:
-            row["bounds"] = bounds = [distance_bound(b.inputs, against.inputs)[name]
-                                      if b is not None and "A" in b.inputs else None
-                                      for b in chosen]  # fmt: skip
+        if bounds_at is not None:
+            row["bounds"] = bounds = [None if b is None else b[name] for b in bounds_at]
             known = [i for i in resolved if bounds[i] is not None]
             sharp_order = measured_order([levels[i].width for i in known],
                                          [bounds[i] for i in known])

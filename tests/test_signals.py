@@ -249,18 +249,25 @@ def main(argv=None):  # a command whose SIGINT lands in an exec of a string, and
 
 
 cli.main = main
-sys.argv = ["phasefield_vesicle"]
-runpy.run_module("phasefield_vesicle", run_name="__main__")
 '''
+#: how each entry point ends: python -m phasefield_vesicle (__main__.py), and the
+#: console script pip writes (``sys.exit(main())`` in a file)
+ENTRY_POINTS = {
+    "python -m": ('sys.argv = ["phasefield_vesicle"]\n'
+                  'runpy.run_module("phasefield_vesicle", run_name="__main__")\n'),
+    "console script": "sys.exit(cli.main())\n",
+}
 
 
-def test_a_sigint_caught_inside_an_exec_of_a_string_still_exits_130(tmp_path):
+@pytest.mark.parametrize("entry", list(ENTRY_POINTS))
+def test_a_sigint_caught_inside_an_exec_of_a_string_still_exits_130(tmp_path, entry):
     """CPython ends a ``-m`` process by SIGINT (returncode -2) once a KeyboardInterrupt
     has passed through exec() of a string, even a caught one (dataclasses do that during
     imports: 1 in ~100 signals of the campaign); python -m phasefield_vesicle exits 130
-    all the same."""
-    (tmp_path / "caught_in_exec.py").write_text(CAUGHT_IN_EXEC)
-    proc = subprocess.run([sys.executable, "-m", "caught_in_exec"], cwd=tmp_path,
+    all the same, and so does the console script, run as a file."""
+    (tmp_path / "caught_in_exec.py").write_text(CAUGHT_IN_EXEC + ENTRY_POINTS[entry])
+    command = ["-m", "caught_in_exec"] if entry == "python -m" else ["caught_in_exec.py"]
+    proc = subprocess.run([sys.executable, *command], cwd=tmp_path,
                           capture_output=True, text=True, env=_env(), timeout=120)
     assert proc.returncode == 130, (proc.returncode, proc.stderr)
     assert proc.stderr.strip() == "interrupted"
